@@ -1,0 +1,162 @@
+"""Pre-processing shared by every certification method.
+
+Each method first calls :func:`prepare`, which
+
+1. coerces the model and requires it to be square;
+2. reduces it to a minimal realization with a stated tolerance (:func:`nisynth.lti.minreal`)
+   and records the eigenvalues of every hidden mode;
+3. checks ``D = D^T`` (necessary for NI: ``H(w) -> j(D - D^T)`` as ``w -> inf``, whose
+   trace is zero, so ``H >= 0`` forces it to vanish; ni-theory 1.7(a));
+4. for ``realization="internal"`` (the default) judges the hidden modes: a verdict about
+   a realization must not ignore an unstable mode the transfer function cannot see
+   (catalogue E17: ``1/(s+1)`` realized with an unobservable mode at ``+1``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ArgumentError
+from ..lti import LTISystem, MinimalRealization, as_system, minreal
+from .certificate import Certificate, Check
+
+__all__ = ["PROPERTIES", "Prepared", "prepare", "rel_tol", "fail_certificate", "check_options"]
+
+PROPERTIES = ("ni", "sni", "ssni", "lossless")
+REALIZATIONS = ("internal", "transfer")
+
+#: options every method accepts
+COMMON_OPTIONS = frozenset({"realization", "rtol", "minreal_tol"})
+#: method-specific options; a method ignores the other methods' options (so that
+#: ``method="auto"`` can pass one set of options to several methods)
+METHOD_OPTIONS = {
+    "exact": frozenset({"max_denominator_bits"}),
+    "lmi": frozenset({"solver", "solver_options", "verbose"}),
+    "spectral": frozenset({"zero_rtol"}),
+}
+
+
+def check_options(method: str, options: dict) -> dict:
+    """Return the options that apply to ``method``; raise ArgumentError on unknown keys."""
+    known = set(COMMON_OPTIONS).union(*METHOD_OPTIONS.values())
+    bad = sorted(set(options) - known)
+    if bad:
+        raise ArgumentError(f"unknown certify option(s) {bad}; accepted: {sorted(known)}")
+    mine = COMMON_OPTIONS | METHOD_OPTIONS.get(method, frozenset())
+    return {k: v for k, v in options.items() if k in mine}
+
+
+#: default relative tolerance for floating-point re-checks (scaled by the data's norms)
+DEFAULT_RTOL = 1e-9
+
+
+def rel_tol(system: LTISystem, rtol: float | None = None) -> float:
+    """Absolute tolerance ``rtol * max(1, ||A||, ||B||, ||C||, ||D||)``."""
+    nrm = system.norms()
+    return (DEFAULT_RTOL if rtol is None else rtol) * max(1.0, *nrm.values())
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A model ready for a certification method.
+
+    Attributes
+    ----------
+    original : LTISystem
+        The realization the user gave.
+    minimal : LTISystem
+        Its controllable and observable part (same transfer function).
+    reduction : MinimalRealization
+        Hidden modes and the tolerance used.
+    checks : tuple of Check
+        Preconditions already checked (D symmetric, hidden modes).
+    failed : Check or None
+        The first violated precondition, if any (the property then fails).
+    marginal : Check or None
+        A precondition that could not be decided in floating point.
+    info : dict
+        Sizes and reduction facts for ``Certificate.system``.
+    """
+
+    original: LTISystem
+    minimal: LTISystem
+    reduction: MinimalRealization
+    checks: tuple[Check, ...]
+    failed: Check | None
+    marginal: Check | None
+    info: dict
+    prop: str
+    realization: str
+
+
+def check_property(prop: str) -> str:
+    p = str(prop).lower().strip()
+    if p not in PROPERTIES:
+        raise ArgumentError(f"property must be one of {PROPERTIES}, got {prop!r}")
+    return p
+
+
+def prepare(system, prop: str, *, realization: str = "internal",
+            minreal_tol: float | None = None, rtol: float | None = None) -> Prepared:
+    """Validate, minimise and pre-check a model for certification (see module docstring)."""
+    prop = check_property(prop)
+    if realization not in REALIZATIONS:
+        raise ArgumentError(f"realization must be one of {REALIZATIONS}, got {realization!r}")
+    sys = as_system(system, square=True)
+    red = minreal(sys, minreal_tol)
+    mnl = red.system
+    tol = rel_tol(sys, rtol)
+    checks: list[Check] = []
+    failed = marginal = None
+
+    asym = float(np.max(np.abs(sys.D - sys.D.T))) if sys.D.size else 0.0
+    dtol = tol
+    c = Check("D = D^T", asym <= dtol if asym <= dtol or asym > 10 * dtol else None, asym, dtol,
+              "feedthrough symmetric (necessary for NI: H(w) -> j(D - D^T) as w -> inf)"
+              if asym <= dtol else
+              f"feedthrough not symmetric: max|D - D^T| = {asym:.3g}, so H(w) has a negative "
+              "eigenvalue at high frequency")
+    checks.append(c)
+    if c.passed is False:
+        failed = c
+    elif c.passed is None:
+        marginal = c
+
+    hidden = red.hidden
+    info = {"n": sys.n, "inputs": sys.m, "outputs": sys.p, "n_minimal": mnl.n,
+            "minreal_tol": red.tol,
+            "hidden_modes": [complex(z) for z in hidden]}
+    if hidden.size:
+        strict = prop in ("sni", "ssni")
+        worst = float(np.max(hidden.real))
+        htol = tol
+        if realization == "internal":
+            if strict:
+                ok = True if worst < -htol else (False if worst > htol else None)
+                need = "Re < 0"
+            else:
+                ok = True if worst <= htol else False
+                need = "Re <= 0"
+            detail = (f"{hidden.size} hidden mode(s) removed by minreal (tol {red.tol:.2g}); "
+                      f"realization internally requires {need}; worst Re = {worst:.3g}")
+            c = Check("hidden modes stable", ok, worst, htol, detail)
+            checks.append(c)
+            if ok is False and failed is None:
+                failed = c
+            elif ok is None and marginal is None:
+                marginal = c
+        else:
+            checks.append(Check("hidden modes (not judged)", True, worst, None,
+                                f"{hidden.size} hidden mode(s) removed; realization='transfer' "
+                                "judges the transfer function only"))
+    return Prepared(sys, mnl, red, tuple(checks), failed, marginal, info, prop, realization)
+
+
+def fail_certificate(prep: Prepared, method: str, extra_witness: dict | None = None) -> Certificate:
+    """Certificate for a model that already fails a precondition."""
+    c = prep.failed
+    assert c is not None
+    return Certificate(prep.prop, "fails", method, witness=extra_witness or {},
+                       checks=prep.checks, reasons=(c.detail,), system=prep.info)

@@ -1,0 +1,89 @@
+"""Typed exceptions raised by nisynth.
+
+Every message names the offending field or value and the assumption it breaks, so a
+user (or the command line, which prints ``str(exc)`` on one line) can act on it.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "NisynthError",
+    "ModelError",
+    "NonFiniteError",
+    "ShapeError",
+    "NotSquareError",
+    "ImproperError",
+    "DiscreteTimeError",
+    "NetworkError",
+    "AssumptionError",
+    "ProblemError",
+    "SolverError",
+    "ArgumentError",
+]
+
+
+class NisynthError(Exception):
+    """Base class of every error nisynth raises on purpose."""
+
+
+class ModelError(NisynthError, ValueError):
+    """A dynamical model cannot be used as given."""
+
+
+class NonFiniteError(ModelError):
+    """A model contains NaN or infinite entries."""
+
+
+class ShapeError(ModelError):
+    """Matrix dimensions of a model are inconsistent."""
+
+
+class NotSquareError(ModelError):
+    """A square (m inputs, m outputs) system is required."""
+
+
+class ImproperError(ModelError):
+    """A transfer function has a numerator of higher degree than its denominator."""
+
+
+class DiscreteTimeError(ModelError):
+    """A discrete-time model was passed to a continuous-time test."""
+
+
+class NetworkError(NisynthError, ValueError):
+    """A communication graph or pinning specification is malformed."""
+
+
+class AssumptionError(NetworkError):
+    """A network violates Assumption 1 (undirected, connected, at least one pinned agent)."""
+
+
+class ProblemError(NisynthError, ValueError):
+    """A problem file has an unknown key or a bad value.
+
+    Attributes
+    ----------
+    file, section, key : str or None
+        Where the problem is, when known.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, section: str | None = None,
+                 key: str | None = None) -> None:
+        where = []
+        if file:
+            where.append(str(file))
+        if section:
+            where.append(f"[{section}]")
+        if key:
+            where.append(key)
+        prefix = " ".join(where)
+        super().__init__(f"{prefix}: {message}" if prefix else message)
+        self.file, self.section, self.key = file, section, key
+
+
+class SolverError(NisynthError, RuntimeError):
+    """A numerical solver failed in a way that leaves no usable answer."""
+
+
+class ArgumentError(NisynthError, ValueError):
+    """A function argument has a value outside its documented set."""

@@ -1,0 +1,574 @@
+"""Coercion of user models to one continuous-time state-space form.
+
+Everything nisynth analyses passes through :func:`as_system`, which accepts
+
+* python-control ``StateSpace`` and ``TransferFunction`` objects (continuous time only),
+* a ``(num, den)`` pair of coefficient lists, highest power first (SISO),
+* an ``(A, B, C, D)`` tuple of array-likes,
+* a sympy rational function of ``s`` (SISO) or a sympy ``Matrix`` of them (MIMO),
+* a real scalar (static gain),
+* an :class:`LTISystem` (returned unchanged).
+
+and returns an immutable :class:`LTISystem` ``G(s) = C (sI - A)^{-1} B + D``. For SISO
+transfer-function input the rational coefficients are kept beside the realization so
+that the exact certifier can work on the polynomials the user wrote; floating-point
+coefficients are converted to rationals *exactly* (``fractions.Fraction(float)``), and
+:attr:`LTISystem.rational_source` records which of the two happened.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from numbers import Integral, Rational, Real
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.signal as ssig
+
+from .errors import (
+    DiscreteTimeError,
+    ImproperError,
+    ModelError,
+    NonFiniteError,
+    NotSquareError,
+    ShapeError,
+)
+
+__all__ = [
+    "LTISystem",
+    "MinimalRealization",
+    "as_system",
+    "tf",
+    "ss",
+    "freqresp",
+    "minreal",
+    "DEFAULT_MINREAL_RTOL",
+]
+
+#: Relative tolerance of :func:`minreal`: a direction is declared uncontrollable
+#: (unobservable) when its singular value in the block-Krylov staircase is below
+#: ``DEFAULT_MINREAL_RTOL * max(1, ||A||_2, ||B||_2, ||C||_2)``.
+DEFAULT_MINREAL_RTOL = 1e-9
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class LTISystem:
+    """Continuous-time LTI system ``G(s) = C (sI - A)^{-1} B + D`` (read-only arrays).
+
+    Attributes
+    ----------
+    A, B, C, D : numpy.ndarray
+        Real matrices of shapes (n, n), (n, m), (p, n), (p, m).
+    rational : tuple of tuple of Fraction, or None
+        For SISO transfer-function input, ``(num, den)`` exactly as given (highest power
+        first, ``den`` monic-normalised is *not* applied).
+    rational_source : {"exact", "float", None}
+        ``"exact"`` when the coefficients were integers or rationals, ``"float"`` when
+        binary64 floats were converted exactly to rationals.
+    name : str
+        Optional label used in reports.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    rational: tuple[tuple[Fraction, ...], tuple[Fraction, ...]] | None = None
+    rational_source: str | None = None
+    name: str = ""
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    # ------------------------------------------------------------------ shape
+    @property
+    def n(self) -> int:
+        """Number of states."""
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        """Number of inputs."""
+        return self.B.shape[1]
+
+    @property
+    def p(self) -> int:
+        """Number of outputs."""
+        return self.C.shape[0]
+
+    @property
+    def is_siso(self) -> bool:
+        return self.m == 1 and self.p == 1
+
+    @property
+    def is_square(self) -> bool:
+        return self.m == self.p
+
+    # ------------------------------------------------------------ evaluation
+    def __call__(self, s: complex | np.ndarray) -> np.ndarray:
+        """Evaluate ``G(s)`` at one complex point (returns a p x m array) or an array of points
+        (returns K x p x m)."""
+        s_arr = np.asarray(s, dtype=complex)
+        pts = np.atleast_1d(s_arr).ravel()
+        out = _evaluate(self.A, self.B, self.C, self.D, pts)
+        return out[0] if s_arr.ndim == 0 else out.reshape(s_arr.shape + out.shape[1:])
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of A (poles of this realization, hidden modes included)."""
+        if "poles" not in self._cache:
+            self._cache["poles"] = np.linalg.eigvals(self.A) if self.n else np.zeros(0, complex)
+        return self._cache["poles"]
+
+    def dcgain(self) -> np.ndarray:
+        """``G(0)``; raises :class:`ModelError` when A is singular (pole at the origin)."""
+        return self(0.0).real
+
+    def norms(self) -> dict[str, float]:
+        """Spectral norms of A, B, C, D (used to scale tolerances)."""
+        return {k: float(np.linalg.norm(getattr(self, k), 2)) if getattr(self, k).size else 0.0
+                for k in "ABCD"}
+
+    # ------------------------------------------------------------- conversion
+    def to_control(self):
+        """Return a python-control ``StateSpace``."""
+        import control
+
+        return control.ss(self.A, self.B, self.C, self.D)
+
+    def with_name(self, name: str) -> LTISystem:
+        return LTISystem(self.A, self.B, self.C, self.D, self.rational, self.rational_source, name)
+
+    def __repr__(self) -> str:  # pragma: no cover - cosmetic
+        label = f" {self.name!r}" if self.name else ""
+        return f"<LTISystem{label}: n={self.n}, inputs={self.m}, outputs={self.p}>"
+
+
+def _evaluate(A, B, C, D, pts: np.ndarray) -> np.ndarray:
+    """``G(s_k)`` for every point, by batched linear solves (no eigen-decomposition)."""
+    n = A.shape[0]
+    K = pts.size
+    out = np.broadcast_to(D.astype(complex), (K,) + D.shape).copy()
+    if n == 0:
+        return out
+    eye = np.eye(n)
+    M = pts[:, None, None] * eye[None] - A[None].astype(complex)
+    try:
+        X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (K,) + B.shape))
+    except np.linalg.LinAlgError as exc:
+        bad = [complex(z) for z in pts if abs(np.linalg.det(z * eye - A)) == 0.0][:3]
+        raise ModelError(f"G(s) evaluated at a pole: s = {bad}") from exc
+    out += C[None] @ X
+    return out
+
+
+def freqresp(system: Any, omega: Any) -> np.ndarray:
+    """Frequency response ``G(j omega_k)``.
+
+    Parameters
+    ----------
+    system : model accepted by :func:`as_system`
+    omega : array_like of float
+        Frequencies in rad/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex array of shape ``(K, p, m)``.
+    """
+    sys = as_system(system)
+    w = np.asarray(omega, dtype=float).ravel()
+    if not np.all(np.isfinite(w)):
+        raise NonFiniteError(f"frequencies must be finite, got {w[~np.isfinite(w)][:3]}")
+    return _evaluate(sys.A, sys.B, sys.C, sys.D, 1j * w)
+
+
+# ---------------------------------------------------------------------- coercion
+def _check_finite(name: str, a: np.ndarray) -> None:
+    if not np.all(np.isfinite(a)):
+        idx = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+        raise NonFiniteError(f"{name} has a non-finite entry {a[idx]!r} at index {idx}")
+
+
+def _to_fraction(c: Any, where: str) -> tuple[Fraction, bool]:
+    """Exact rational value of a coefficient and whether it was exact to begin with."""
+    try:
+        import sympy as sp
+    except ImportError:  # pragma: no cover - sympy is a core dependency
+        sp = None
+    if isinstance(c, bool):
+        raise ModelError(f"{where}: boolean coefficient {c!r}")
+    if isinstance(c, Fraction):
+        return c, True
+    if isinstance(c, Integral):
+        return Fraction(int(c)), True
+    if sp is not None and isinstance(c, sp.Basic):
+        if c.is_Rational:
+            return Fraction(int(c.p), int(c.q)), True
+        if c.is_Float:
+            return Fraction(float(c)), float(c).is_integer()
+        if c.is_number and c.is_real:
+            raise ModelError(f"{where}: coefficient {c} is not rational; give a rational or float")
+        raise ModelError(f"{where}: coefficient {c} is not a real number")
+    if isinstance(c, Rational):
+        return Fraction(c.numerator, c.denominator), True
+    if isinstance(c, (np.integer,)):
+        return Fraction(int(c)), True
+    if isinstance(c, (Real, np.floating)):
+        f = float(c)
+        if not math.isfinite(f):
+            raise NonFiniteError(f"{where}: non-finite coefficient {c!r}")
+        return Fraction(f), f.is_integer()
+    if isinstance(c, (complex, np.complexfloating)):
+        raise ModelError(f"{where}: complex coefficient {c!r}; nisynth handles real systems")
+    raise ModelError(f"{where}: coefficient {c!r} of type {type(c).__name__} is not a number")
+
+
+def _coeff_list(coeffs: Any, where: str) -> list[Any]:
+    if isinstance(coeffs, (Real, Fraction)) and not isinstance(coeffs, bool):
+        return [coeffs]
+    try:
+        import sympy as sp
+
+        if isinstance(coeffs, sp.Basic) and coeffs.is_number:
+            return [coeffs]
+    except ImportError:  # pragma: no cover
+        pass
+    arr = np.asarray(coeffs, dtype=object)
+    if arr.ndim != 1:
+        raise ShapeError(f"{where} must be a 1-D list of coefficients, got shape {arr.shape}")
+    if arr.size == 0:
+        raise ShapeError(f"{where} is empty")
+    return list(arr)
+
+
+def _strip(c: list[Fraction]) -> list[Fraction]:
+    i = 0
+    while i < len(c) - 1 and c[i] == 0:
+        i += 1
+    return c[i:]
+
+
+def _siso_from_rational(num: list[Fraction], den: list[Fraction], source: str,
+                        name: str = "") -> LTISystem:
+    num, den = _strip(num), _strip(den)
+    if all(c == 0 for c in den):
+        raise ModelError("denominator polynomial is identically zero")
+    if len(num) > len(den) and any(c != 0 for c in num[: len(num) - len(den)]):
+        raise ImproperError(
+            f"transfer function is improper: numerator degree {len(num) - 1} exceeds "
+            f"denominator degree {len(den) - 1}")
+    numf = np.array([float(c) for c in num])
+    denf = np.array([float(c) for c in den])
+    for label, arr, ex in (("numerator", numf, num), ("denominator", denf, den)):
+        if not np.all(np.isfinite(arr)):
+            raise NonFiniteError(f"{label} coefficient {ex[int(np.argmin(np.isfinite(arr)))]} "
+                                 "overflows float64")
+    if len(den) == 1:
+        A = np.zeros((0, 0))
+        B = np.zeros((0, 1))
+        C = np.zeros((1, 0))
+        D = np.array([[numf[-1] / denf[0]]])
+    else:
+        A, B, C, D = ssig.tf2ss(numf, denf)
+    return LTISystem(_readonly(A), _readonly(B), _readonly(C), _readonly(np.atleast_2d(D)),
+                     (tuple(num), tuple(den)), source, name)
+
+
+def _from_num_den(num: Any, den: Any, name: str = "") -> LTISystem:
+    exact = True
+    fnum, fden = [], []
+    for label, src, dst in (("numerator", num, fnum), ("denominator", den, fden)):
+        for i, c in enumerate(_coeff_list(src, label)):
+            f, ok = _to_fraction(c, f"{label} coefficient {i}")
+            dst.append(f)
+            exact &= ok
+    return _siso_from_rational(fnum, fden, "exact" if exact else "float", name)
+
+
+def _from_sympy(expr: Any, name: str = "") -> LTISystem:
+    import sympy as sp
+
+    if isinstance(expr, sp.MatrixBase):
+        rows = [[_from_sympy(expr[i, j]) for j in range(expr.shape[1])]
+                for i in range(expr.shape[0])]
+        return _stack_blocks(rows, name)
+    free = expr.free_symbols
+    if len(free) > 1:
+        raise ModelError(f"sympy expression has several free symbols {sorted(map(str, free))}; "
+                         "use one Laplace variable s")
+    if not free:
+        return _from_num_den([expr], [1], name)
+    (s,) = free
+    num, den = sp.fraction(sp.cancel(sp.together(expr)))
+    try:
+        pn, pd = sp.Poly(num, s), sp.Poly(den, s)
+    except sp.PolynomialError as exc:
+        raise ModelError(f"sympy expression {expr} is not a rational function of {s}") from exc
+    return _from_num_den(pn.all_coeffs(), pd.all_coeffs(), name)
+
+
+def _stack_blocks(rows: list[list[LTISystem]], name: str = "") -> LTISystem:
+    """Realize a matrix of SISO systems (non-minimal; reduced by :func:`minreal`)."""
+    p, m = len(rows), len(rows[0])
+    As, Bs, Cs = [], [], []
+    D = np.zeros((p, m))
+    for i in range(p):
+        if len(rows[i]) != m:
+            raise ShapeError(f"row {i} of the transfer matrix has {len(rows[i])} entries, expected {m}")
+        for j in range(m):
+            g = rows[i][j]
+            nk = g.n
+            As.append(g.A)
+            b = np.zeros((nk, m))
+            b[:, j] = g.B[:, 0]
+            c = np.zeros((p, nk))
+            c[i, :] = g.C[0, :]
+            Bs.append(b)
+            Cs.append(c)
+            D[i, j] = g.D[0, 0]
+    A = sla.block_diag(*As) if As else np.zeros((0, 0))
+    B = np.vstack(Bs) if Bs else np.zeros((0, m))
+    C = np.hstack(Cs) if Cs else np.zeros((p, 0))
+    full = LTISystem(_readonly(A), _readonly(B), _readonly(C), _readonly(D), name=name)
+    return minreal(full).system.with_name(name)
+
+
+def _from_control(obj: Any, name: str = "") -> LTISystem:
+    import control
+
+    dt = getattr(obj, "dt", 0)
+    if dt not in (0, None) and dt is not False:
+        raise DiscreteTimeError(
+            f"model is discrete-time (dt = {dt}); continuous-time NI tests need dt = 0 "
+            "(map it with the Cayley transform z = (1 + s)/(1 - s) first)")
+    label = name or (getattr(obj, "name", "") or "")
+    if label.startswith("sys["):
+        label = name
+    if isinstance(obj, control.TransferFunction):
+        p, m = obj.noutputs, obj.ninputs
+        if p == 1 and m == 1:
+            return _from_num_den(list(obj.num[0][0]), list(obj.den[0][0]), label)
+        rows = [[_from_num_den(list(obj.num[i][j]), list(obj.den[i][j]))
+                 for j in range(m)] for i in range(p)]
+        return _stack_blocks(rows, label)
+    if isinstance(obj, control.StateSpace):
+        return _from_matrices(obj.A, obj.B, obj.C, obj.D, label)
+    raise ModelError(f"unsupported python-control object {type(obj).__name__}")
+
+
+def _from_matrices(A: Any, B: Any, C: Any, D: Any, name: str = "") -> LTISystem:
+    mats = {}
+    for label, val in zip("ABCD", (A, B, C, D)):
+        try:
+            arr = np.array(val, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ModelError(f"{label} is not a real numeric matrix: {exc}") from exc
+        if np.iscomplexobj(np.asarray(val)):
+            raise ModelError(f"{label} is complex; nisynth handles real systems")
+        mats[label] = arr
+    A, B, C, D = mats["A"], mats["B"], mats["C"], mats["D"]
+    if A.ndim == 0 and A.size == 1:
+        A = A.reshape(1, 1)
+    if A.size == 0:
+        A = A.reshape(0, 0)
+    if A.ndim != 2 or A.shape[0] != A.shape[1]:
+        raise ShapeError(f"A must be square, got shape {A.shape}")
+    n = A.shape[0]
+    B = B.reshape(n, -1) if B.ndim < 2 else B
+    C = C.reshape(-1, n) if C.ndim < 2 else C
+    if B.shape[0] != n:
+        raise ShapeError(f"B has {B.shape[0]} rows but A is {n} x {n}")
+    if C.shape[1] != n:
+        raise ShapeError(f"C has {C.shape[1]} columns but A is {n} x {n}")
+    m, p = B.shape[1], C.shape[0]
+    if D.ndim < 2:
+        D = D.reshape(p, m) if D.size == p * m else D
+    if D.shape != (p, m):
+        raise ShapeError(f"D has shape {D.shape}, expected ({p}, {m}) from B and C")
+    for label, arr in zip("ABCD", (A, B, C, D)):
+        _check_finite(label, arr)
+    return LTISystem(_readonly(A), _readonly(B), _readonly(C), _readonly(D), name=name)
+
+
+def as_system(obj: Any, *, square: bool = False, name: str = "") -> LTISystem:
+    """Coerce a user model to an :class:`LTISystem`.
+
+    Parameters
+    ----------
+    obj : model
+        See the module docstring for the accepted forms.
+    square : bool
+        Raise :class:`NotSquareError` unless the system has as many inputs as outputs.
+    name : str
+        Label for reports.
+
+    Raises
+    ------
+    ModelError
+        And its subclasses ``NonFiniteError``, ``ShapeError``, ``NotSquareError``,
+        ``ImproperError``, ``DiscreteTimeError``, each naming the offending value.
+    """
+    sys = _coerce(obj, name)
+    if square and not sys.is_square:
+        raise NotSquareError(f"system must be square; it has {sys.m} inputs and {sys.p} outputs")
+    return sys
+
+
+def _coerce(obj: Any, name: str) -> LTISystem:
+    if isinstance(obj, LTISystem):
+        return obj.with_name(name) if name and name != obj.name else obj
+    mod = type(obj).__module__ or ""
+    if mod.startswith("control"):
+        return _from_control(obj, name)
+    if mod.startswith("sympy"):
+        return _from_sympy(obj, name)
+    if isinstance(obj, (Real, Fraction, np.floating, np.integer)) and not isinstance(obj, bool):
+        return _from_num_den([obj], [1], name)
+    if isinstance(obj, dict):
+        keys = set(obj)
+        if {"num", "den"} <= keys:
+            return _from_num_den(obj["num"], obj["den"], name)
+        if set("ABCD") <= keys:
+            return _from_matrices(obj["A"], obj["B"], obj["C"], obj["D"], name)
+        raise ModelError(f"model dict needs keys num/den or A/B/C/D, got {sorted(keys)}")
+    if isinstance(obj, (tuple, list)):
+        if len(obj) == 2:
+            return _from_num_den(obj[0], obj[1], name)
+        if len(obj) == 4:
+            return _from_matrices(*obj, name=name)
+        raise ModelError(f"a model tuple must be (num, den) or (A, B, C, D); got {len(obj)} items")
+    if hasattr(obj, "A") and hasattr(obj, "B") and hasattr(obj, "C") and hasattr(obj, "D"):
+        return _from_matrices(obj.A, obj.B, obj.C, obj.D, name)
+    raise ModelError(f"cannot interpret an object of type {type(obj).__name__} as an LTI model")
+
+
+def tf(num: Any, den: Any = None):
+    """Build a python-control ``TransferFunction`` (SISO ``tf(num, den)`` or from a sympy
+    expression ``tf(expr)``), validated like :func:`as_system`.
+
+    Coefficients are stored by python-control as float64; pass rationals or sympy
+    expressions straight to :func:`nisynth.certify` to keep them exact.
+    """
+    import control
+
+    sys = as_system(num if den is None else (num, den))
+    if sys.rational is not None:
+        n_, d_ = sys.rational
+        return control.tf([float(c) for c in n_], [float(c) for c in d_])
+    return control.ss2tf(sys.to_control()) if sys.is_siso else _mimo_tf(sys)
+
+
+def _mimo_tf(sys: LTISystem):  # pragma: no cover - MIMO sympy input to tf() is rare
+    import control
+
+    return control.ss2tf(sys.to_control())
+
+
+def ss(*args: Any):
+    """Build a python-control ``StateSpace`` from ``(A, B, C, D)`` or any model
+    accepted by :func:`as_system`."""
+    sys = as_system(args if len(args) == 4 else args[0])
+    return sys.to_control()
+
+
+# ---------------------------------------------------------------- minimal form
+@dataclass(frozen=True)
+class MinimalRealization:
+    """Result of :func:`minreal`.
+
+    Attributes
+    ----------
+    system : LTISystem
+        Controllable and observable realization (same transfer function).
+    uncontrollable : numpy.ndarray
+        Eigenvalues of the removed uncontrollable modes.
+    unobservable : numpy.ndarray
+        Eigenvalues of the removed unobservable (but controllable) modes.
+    tol : float
+        Absolute singular-value threshold used.
+    """
+
+    system: LTISystem
+    uncontrollable: np.ndarray
+    unobservable: np.ndarray
+    tol: float
+
+    @property
+    def hidden(self) -> np.ndarray:
+        return np.concatenate([self.uncontrollable, self.unobservable])
+
+    @property
+    def was_minimal(self) -> bool:
+        return self.hidden.size == 0
+
+
+def _reachable_basis(A: np.ndarray, B: np.ndarray, tol: float) -> np.ndarray:
+    """Orthonormal basis of the reachable subspace by a block-Krylov staircase with full
+    re-orthogonalisation (equivalent to the orthogonal staircase form)."""
+    n = A.shape[0]
+    U = np.zeros((n, 0))
+    W = B
+    while U.shape[1] < n and W.size:
+        for _ in range(2):
+            W = W - U @ (U.T @ W)
+        u, s, _ = np.linalg.svd(W, full_matrices=False)
+        r = int(np.sum(s > tol))
+        if r == 0:
+            break
+        Unew = u[:, :r]
+        U = np.hstack([U, Unew])
+        W = A @ Unew
+    return U
+
+
+def _complement(U: np.ndarray) -> np.ndarray:
+    n, r = U.shape
+    if r == n:
+        return np.zeros((n, 0))
+    q, _ = np.linalg.qr(np.hstack([U, np.eye(n)]))
+    return q[:, r:n]
+
+
+def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
+    """Controllable and observable part of a realization.
+
+    The reachable subspace of (A, B) and then the observable subspace of the reduced
+    (A, C) are computed with orthonormal block-Krylov bases (an orthogonal staircase).
+    A direction counts as unreachable/unobservable when its singular value falls below
+    ``tol``; the default is ``DEFAULT_MINREAL_RTOL * max(1, ||A||, ||B||, ||C||)``
+    (spectral norms), i.e. modes whose coupling to the input or output is nine orders of
+    magnitude below the data are treated as hidden. The eigenvalues of every removed mode
+    are returned, so that a caller can judge internal stability of the original
+    realization.
+
+    (python-control's ``minreal`` for state space needs the optional slycot package;
+    this routine keeps nisynth free of it.)
+    """
+    sys = as_system(system)
+    norms = sys.norms()
+    if tol is None:
+        tol = DEFAULT_MINREAL_RTOL * max(1.0, norms["A"], norms["B"], norms["C"])
+    if sys.n == 0:
+        return MinimalRealization(sys, np.zeros(0, complex), np.zeros(0, complex), tol)
+    A, B, C = sys.A, sys.B, sys.C
+    U = _reachable_basis(A, B, tol)
+    Up = _complement(U)
+    unc = np.linalg.eigvals(Up.T @ A @ Up) if Up.shape[1] else np.zeros(0, complex)
+    Ac, Bc, Cc = U.T @ A @ U, U.T @ B, C @ U
+    V = _reachable_basis(Ac.T, Cc.T, tol)
+    Vp = _complement(V)
+    uno = np.linalg.eigvals(Vp.T @ Ac @ Vp) if Vp.shape[1] else np.zeros(0, complex)
+    Am, Bm, Cm = V.T @ Ac @ V, V.T @ Bc, Cc @ V
+    if Up.shape[1] == 0 and Vp.shape[1] == 0:
+        red = sys
+    else:
+        red = LTISystem(_readonly(Am), _readonly(Bm), _readonly(Cm), sys.D, sys.rational,
+                        sys.rational_source, sys.name)
+    return MinimalRealization(red, unc, uno, float(tol))
