@@ -39,7 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("run", help="run every stage the problem files configure and write a report")
-    r.add_argument("problems", nargs="*", type=Path, help="problem files (default: the shipped reference problems)")
+    r.add_argument("problems", nargs="*", type=Path,
+                   help="problem files (default: the shipped reference problems)")
     r.add_argument("--out", type=Path, default=Path("nisynth-report"), help="output directory")
     r.add_argument("--json", action="store_true", help="print results.json to stdout as well")
 
@@ -79,7 +80,8 @@ def _cmd_certify(args: argparse.Namespace) -> int:
     from .lti import as_system
     from .problem import CertifySpec, load_problem, parse_expr
 
-    given = [x is not None for x in (args.problem, args.expr)] + [args.num is not None or args.den is not None]
+    given = [args.problem is not None, args.expr is not None,
+             args.num is not None or args.den is not None]
     if sum(given) != 1:
         raise NisynthError("give exactly one of PROBLEM.toml, --expr, or --num/--den")
     if args.problem is not None:

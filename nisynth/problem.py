@@ -128,10 +128,10 @@ def parse_expr(text: str):
     from sympy.parsing.sympy_parser import (
         convert_xor,
         implicit_multiplication_application,
-        parse_expr as _parse,
         rationalize,
         standard_transformations,
     )
+    from sympy.parsing.sympy_parser import parse_expr as _parse
 
     s = sp.Symbol("s")
     tr = standard_transformations + (implicit_multiplication_application, convert_xor, rationalize)
@@ -171,7 +171,8 @@ def controller_from_dict(table: dict, *, file: str | None = None, section: str =
                                section=section, key=missing[0])
         return as_system((t["A"], t["B"], t["C"], t["D"]), name=name)
     except ModelError as exc:
-        raise ProblemError(str(exc), file=file, section=section, key=forms[0]) from exc
+        key = {"tf": "num", "expr": "expr", "ss": "A"}[forms[0]]
+        raise ProblemError(str(exc), file=file, section=section, key=key) from exc
 
 
 def _certify_spec(table: dict, file: str | None) -> CertifySpec:
