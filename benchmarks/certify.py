@@ -1,0 +1,81 @@
+"""Certification benchmark: each method on SISO order 4 and MIMO m = 3, n = 10, 30, 60.
+
+Prints the median wall time per call (after one warm-up call) and the largest re-check residual
+reported in the certificate's checks. Targets: exact SISO < 50 ms; spectral n = 60 < 50 ms;
+LMI n = 60 < 5 s.
+
+    python benchmarks/certify.py [--repeats 5] [--sizes 10 30 60]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg as sla
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+import nisynth as ni  # noqa: E402
+
+
+def modal_system(n: int, m: int = 3, seed: int = 0):
+    """n/2 lightly damped modes psi psi^T/(s^2 + 2 zeta w s + w^2) plus a random orthogonal
+    state transform (so no structure is visible to the solver)."""
+    rng = np.random.default_rng(seed)
+    k = n // 2
+    w = 10 ** rng.uniform(np.log10(0.5), np.log10(20), k)
+    z = rng.uniform(0.005, 0.05, k)
+    psi = rng.standard_normal((k, m))
+    A = sla.block_diag(*[np.array([[0.0, 1], [-wi * wi, -2 * zi * wi]]) for wi, zi in zip(w, z)])
+    B = np.vstack([np.vstack([np.zeros((1, m)), p[None]]) for p in psi])
+    C = np.hstack([np.hstack([p[:, None], np.zeros((m, 1))]) for p in psi])
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return (Q.T @ A @ Q, Q.T @ B, C @ Q, np.zeros((m, m)))
+
+
+def largest_residual(cert) -> float:
+    vals = [abs(float(c.value)) for c in cert.checks
+            if c.tol is not None and isinstance(c.value, (int, float)) and "resid" in c.name.lower()]
+    for p in cert.parts:
+        vals.append(largest_residual(p))
+    return max(vals, default=0.0)
+
+
+def bench(system, method, prop, repeats):
+    ni.certify(system, prop, method)  # warm-up (imports, compilation caches)
+    times, cert = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        cert = ni.certify(system, prop, method)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), cert
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[10, 30, 60])
+    ap.add_argument("--lmi-repeats", type=int, default=1)
+    args = ap.parse_args()
+    ref = ni.tf([1, 1, 1], [2, 7, 17, 17, 5])
+    rows = []
+    for method in ("exact", "lmi", "spectral"):
+        t, c = bench(ref, method, "sni", args.repeats if method != "lmi" else max(args.lmi_repeats, 3))
+        rows.append(("SISO order 4 (reference C)", method, t, c.verdict, largest_residual(c)))
+    for n in args.sizes:
+        sysm = modal_system(n)
+        for method in ("spectral", "lmi"):
+            reps = args.repeats if method == "spectral" else args.lmi_repeats
+            t, c = bench(sysm, method, "ni", reps)
+            rows.append((f"MIMO m=3 n={n}", method, t, c.verdict, largest_residual(c)))
+    print(f"{'system':28s} {'method':9s} {'median time':>12s} {'verdict':>13s} {'max residual':>13s}")
+    for name, method, t, verdict, res in rows:
+        print(f"{name:28s} {method:9s} {t * 1e3:10.2f}ms {verdict:>13s} {res:13.2e}")
+
+
+if __name__ == "__main__":
+    main()
