@@ -1,11 +1,23 @@
 """nisynth — Negative Imaginary systems theory and NI-based formation control.
 
-Public API (see README for a tour)::
+The public API (design.md section 4)::
 
     import nisynth as ni
-    C = ni.tf([1, 1, 1], [2, 7, 17, 17, 5])
-    cert = ni.certify(C, "sni")
+    C   = ni.tf([1, 1, 1], [2, 7, 17, 17, 5])
+    net = ni.Network.from_edges(6, [(0, 1), (1, 2), ...], pinning={0: 1.0})
+    ni.certify(C, "sni")                      # Certificate with a re-verified witness
+    ni.certify(ni.networked(C, net), "sni")   # Lemma 1: certify C, prove L_M > 0
+    ni.kstar(C, net)                          # exact critical gain
+    ni.margins(C, net, k), ni.loop_margins(L), ni.check_dic(C, net, k), ni.eigenvalue_loci(C, net)
+    ni.robust_kstar(C, net, family), ni.ni_margin(C, net, k)
+    prob = ni.load_problem("problems/paper_experiment1.toml")
+    ni.simulate(prob), ni.prove("lemma3", C=C, L_M=net)
+
+Analysis, simulation and proof modules are imported on first use, so ``import nisynth`` stays fast.
 """
+
+from importlib import import_module
+from typing import Any
 
 from .certify import Certificate, Check, certify
 from .errors import (
@@ -26,10 +38,40 @@ from .lti import LTISystem, as_system, freqresp, minreal, ss, tf
 
 __version__ = "0.1.0"
 
+#: attribute -> module that defines it (imported lazily, PEP 562)
+_LAZY = {
+    "Network": "network", "networked": "network", "NetworkedSystem": "network", "EigBound": "network",
+    "kstar": "analysis.kstar", "KStar": "analysis.kstar",
+    "check_dic": "analysis.dic", "DICReport": "analysis.dic",
+    "eigenvalue_loci": "analysis.loci", "Loci": "analysis.loci",
+    "loop_margins": "analysis.loop_margins", "LoopMargins": "analysis.loop_margins",
+    "margins": "analysis.margins", "FormationMargins": "analysis.margins",
+    "robust_kstar": "analysis.uncertainty", "ni_margin": "analysis.uncertainty",
+    "FirstOrder": "analysis.uncertainty", "Resonant": "analysis.uncertainty",
+    "ActuatorLag": "analysis.uncertainty", "Custom": "analysis.uncertainty", "Sum": "analysis.uncertainty",
+    "simulate": "sim", "Scenario": "sim", "SimResult": "sim",
+    "prove": "proofs", "Proof": "proofs", "prove_problem": "proofs",
+    "load_problem": "problem", "Problem": "problem",
+}
+
 __all__ = [
     "certify", "Certificate", "Check",
     "LTISystem", "as_system", "tf", "ss", "freqresp", "minreal",
     "NisynthError", "ModelError", "NonFiniteError", "ShapeError", "NotSquareError",
     "ImproperError", "DiscreteTimeError", "NetworkError", "AssumptionError", "ProblemError",
     "SolverError", "ArgumentError",
+    *_LAZY,
 ]
+
+
+def __getattr__(name: str) -> Any:
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'nisynth' has no attribute {name!r}")
+    value = getattr(import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

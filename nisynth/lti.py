@@ -49,8 +49,8 @@ __all__ = [
 ]
 
 #: Relative tolerance of :func:`minreal`: a direction is declared uncontrollable
-#: (unobservable) when its singular value in the block-Krylov staircase is below
-#: ``DEFAULT_MINREAL_RTOL * max(1, ||A||_2, ||B||_2, ||C||_2)``.
+#: (unobservable) when its singular value in the block-Krylov staircase is below this
+#: times the norm of the operator that produced it (B or C first, then A).
 DEFAULT_MINREAL_RTOL = 1e-9
 
 
@@ -492,7 +492,8 @@ class MinimalRealization:
     unobservable : numpy.ndarray
         Eigenvalues of the removed unobservable (but controllable) modes.
     tol : float
-        Absolute singular-value threshold used.
+        The threshold used: absolute when given to :func:`minreal`, else the relative
+        ``DEFAULT_MINREAL_RTOL`` applied per staircase step.
     """
 
     system: LTISystem
@@ -509,22 +510,30 @@ class MinimalRealization:
         return self.hidden.size == 0
 
 
-def _reachable_basis(A: np.ndarray, B: np.ndarray, tol: float) -> np.ndarray:
+def _reachable_basis(A: np.ndarray, B: np.ndarray, rtol: float, atol: float | None) -> np.ndarray:
     """Orthonormal basis of the reachable subspace by a block-Krylov staircase with full
-    re-orthogonalisation (equivalent to the orthogonal staircase form)."""
+    re-orthogonalisation (equivalent to the orthogonal staircase form).
+
+    A new direction is kept when its singular value exceeds ``atol`` if given, else
+    ``rtol`` times the norm of the operator that produced it (``||B||`` on the first step,
+    ``||A||`` afterwards), so that the threshold follows the scale of each step."""
     n = A.shape[0]
     U = np.zeros((n, 0))
     W = B
+    scale = float(np.linalg.norm(B, 2)) if B.size else 0.0
+    nA = float(np.linalg.norm(A, 2)) if A.size else 0.0
     while U.shape[1] < n and W.size:
         for _ in range(2):
             W = W - U @ (U.T @ W)
         u, s, _ = np.linalg.svd(W, full_matrices=False)
-        r = int(np.sum(s > tol))
+        thr = atol if atol is not None else max(rtol * scale, np.finfo(float).tiny)
+        r = int(np.sum(s > thr))
         if r == 0:
             break
         Unew = u[:, :r]
         U = np.hstack([U, Unew])
         W = A @ Unew
+        scale = nA
     return U
 
 
@@ -539,36 +548,41 @@ def _complement(U: np.ndarray) -> np.ndarray:
 def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
     """Controllable and observable part of a realization.
 
-    The reachable subspace of (A, B) and then the observable subspace of the reduced
-    (A, C) are computed with orthonormal block-Krylov bases (an orthogonal staircase).
-    A direction counts as unreachable/unobservable when its singular value falls below
-    ``tol``; the default is ``DEFAULT_MINREAL_RTOL * max(1, ||A||, ||B||, ||C||)``
-    (spectral norms), i.e. modes whose coupling to the input or output is nine orders of
-    magnitude below the data are treated as hidden. The eigenvalues of every removed mode
-    are returned, so that a caller can judge internal stability of the original
-    realization.
+    The realization is first balanced by a diagonal similarity (LAPACK ``gebal`` through
+    ``scipy.linalg.matrix_balance``). The reachable subspace of (A, B) and then the observable
+    subspace of the reduced (A, C) are computed with orthonormal block-Krylov bases (an
+    orthogonal staircase). A new direction counts as unreachable/unobservable when its singular
+    value falls below ``tol`` (absolute) if given, else below ``DEFAULT_MINREAL_RTOL`` times the
+    norm of the operator that produced it (``||B||`` or ``||C||`` on the first step, ``||A||``
+    on later ones): modes whose coupling is nine orders of magnitude below the data are hidden.
+    The eigenvalues of every removed mode are returned, so that a caller can judge internal
+    stability of the original realization.
 
     (python-control's ``minreal`` for state space needs the optional slycot package;
     this routine keeps nisynth free of it.)
     """
     sys = as_system(system)
-    norms = sys.norms()
-    if tol is None:
-        tol = DEFAULT_MINREAL_RTOL * max(1.0, norms["A"], norms["B"], norms["C"])
     if sys.n == 0:
-        return MinimalRealization(sys, np.zeros(0, complex), np.zeros(0, complex), tol)
-    A, B, C = sys.A, sys.B, sys.C
-    U = _reachable_basis(A, B, tol)
+        return MinimalRealization(sys, np.zeros(0, complex), np.zeros(0, complex),
+                                  float(DEFAULT_MINREAL_RTOL if tol is None else tol))
+    # diagonal similarity balancing first (scipy's LAPACK gebal, no permutation): companion
+    # forms of badly scaled polynomials would otherwise lose genuine states to the threshold
+    _, (scale, _) = sla.matrix_balance(sys.A, permute=False, separate=True)
+    A = sys.A * (1.0 / scale)[:, None] * scale[None, :]
+    B = sys.B / scale[:, None]
+    C = sys.C * scale[None, :]
+    rtol = DEFAULT_MINREAL_RTOL
+    U = _reachable_basis(A, B, rtol, tol)
     Up = _complement(U)
     unc = np.linalg.eigvals(Up.T @ A @ Up) if Up.shape[1] else np.zeros(0, complex)
     Ac, Bc, Cc = U.T @ A @ U, U.T @ B, C @ U
-    V = _reachable_basis(Ac.T, Cc.T, tol)
+    V = _reachable_basis(Ac.T, Cc.T, rtol, tol)
     Vp = _complement(V)
     uno = np.linalg.eigvals(Vp.T @ Ac @ Vp) if Vp.shape[1] else np.zeros(0, complex)
     Am, Bm, Cm = V.T @ Ac @ V, V.T @ Bc, Cc @ V
     if Up.shape[1] == 0 and Vp.shape[1] == 0:
-        red = sys
+        red = sys  # already minimal: keep the user's realization untouched
     else:
         red = LTISystem(_readonly(Am), _readonly(Bm), _readonly(Cm), sys.D, sys.rational,
                         sys.rational_source, sys.name)
-    return MinimalRealization(red, unc, uno, float(tol))
+    return MinimalRealization(red, unc, uno, float(rtol if tol is None else tol))

@@ -13,7 +13,8 @@ from typing import Any
 from .certify import certify
 from .certify.certificate import to_jsonable
 
-__all__ = ["certify_stage", "default_problem_files", "PROBLEMS_DIR"]
+__all__ = ["certify_stage", "certify_problem_stage", "kstar_stage", "analyse_stage", "prove_stage",
+           "simulate_stage", "run_stage", "operating_gain", "default_problem_files", "PROBLEMS_DIR"]
 
 #: the shipped problem files (a checkout's ``problems/`` folder)
 PROBLEMS_DIR = Path(__file__).resolve().parent.parent / "problems"
@@ -40,3 +41,255 @@ def certify_stage(system: Any, spec: Any) -> dict:
         "json": {"certificates": [c.to_dict() for c in certs], "summary": to_jsonable(table)},
         "text": "\n".join(f"{c.property.upper():9s} {c.method:9s} {c.verdict}" for c in certs),
     }
+
+
+# ----------------------------------------------------------------------------- analysis
+def _kstar(prob: Any):
+    from .analysis.kstar import kstar
+
+    return kstar(prob.controller, prob.network)
+
+
+def operating_gain(prob: Any, ks: Any) -> tuple[float, str]:
+    """The gain k the problem asks to analyse: ``[analysis] k``, ``k_fraction * k*``, the
+    simulation gain, or ``DEFAULT_K_FRACTION * k*``; with how it was chosen."""
+    import math
+
+    from .sim.scenario import DEFAULT_K_FRACTION
+
+    a = prob.analysis
+    if a.k is not None:
+        return float(a.k), "[analysis] k"
+    if a.k_fraction is not None:
+        return a.k_fraction * ks.value, f"[analysis] k_fraction = {a.k_fraction} of k*"
+    scn = prob.scenario
+    if scn is not None and getattr(scn, "k", None) is not None:
+        import numpy as np
+
+        kk = np.atleast_1d(np.asarray(scn.k, dtype=float))
+        if np.allclose(kk, kk[0]):
+            return float(kk[0]), "the simulation gain"
+        return float(kk.max()), "the largest per-agent simulation gain"
+    if not math.isfinite(ks.value):
+        return 1.0, "k* is infinite: k = 1"
+    return DEFAULT_K_FRACTION * ks.value, f"default fraction {DEFAULT_K_FRACTION} of k*"
+
+
+def _velocity(prob: Any):
+    if prob.analysis.velocity is not None:
+        return list(prob.analysis.velocity)
+    ref = getattr(prob.scenario, "reference", None) if prob.scenario is not None else None
+    v = getattr(ref, "velocity", None)
+    return None if v is None else [float(x) for x in v]
+
+
+def kstar_stage(prob: Any) -> dict:
+    """Exact k* of the problem's formation loop."""
+    _need_network(prob, "kstar")
+    ks = _kstar(prob)
+    return {"result": ks, "json": {"kstar": ks.to_dict()}, "text": ks.explain(),
+            "summary": [{"quantity": "k*", "value": ks.value, "method": ks.method}]}
+
+
+def _need_network(prob: Any, stage: str) -> None:
+    from .errors import ProblemError
+
+    if prob.network is None:
+        raise ProblemError(f"the {stage} stage needs a [network] section", file=str(prob.path),
+                           section="network")
+
+
+def analyse_stage(prob: Any) -> dict:
+    """k*, margins at the operating gain, agent loss (DIC) for each single agent, eigenvalue
+    loci with the region check, the NI margin, and robust k* when ``[uncertainty]`` is given."""
+    import math
+
+    import numpy as np
+
+    from .analysis.dic import check_dic
+    from .analysis.loci import eigenvalue_loci
+    from .analysis.margins import margins
+    from .analysis.uncertainty import ni_margin, robust_kstar
+
+    _need_network(prob, "analyse")
+    C, net = prob.controller, prob.network
+    ks = _kstar(prob)
+    k, k_how = operating_gain(prob, ks)
+    mg = margins(C, net, k, v=_velocity(prob))
+    losses = []
+    for i in range(net.M):
+        kk = np.full(net.M, k)
+        kk[i] = 0.0
+        losses.append(check_dic(C, net, kk))
+    loci = eigenvalue_loci(C, net, k)
+    region = loci.check_region()
+    nim = ni_margin(C, net, k)
+    json_out = {"kstar": ks.to_dict(), "k": k, "k_choice": k_how, "margins": mg.to_dict(),
+                "agent_loss": [d.to_dict() for d in losses], "loci_region": region.to_dict(),
+                "ni_margin": nim.to_dict()}
+    summary = [
+        {"quantity": "k*", "value": ks.value, "method": ks.method},
+        {"quantity": "operating gain k", "value": k, "method": k_how},
+        {"quantity": "gain margin at k", "value": mg.gm, "method": mg.method},
+        {"quantity": "phase margin at k [deg]", "value": mg.pm, "method": mg.method},
+        {"quantity": "delay margin at k [s]", "value": mg.dm, "method": mg.method},
+        {"quantity": "settling-time estimate [s]", "value": mg.settling_time,
+         "method": "4/|slowest closed-loop pole|"},
+        {"quantity": "NI robustness margin gamma*(k)", "value": nim.gamma,
+         "method": "zero exclusion, stationary points of |z|^2 from polynomial roots"},
+        {"quantity": "loci in the paper's region (Lemma 3)",
+         "value": {True: "holds", False: "fails", None: "inconclusive"}[region.passed],
+         "method": "exact crossings + sampled D-contour"},
+        {"quantity": "single-agent losses keeping Assumption 1",
+         "value": f"{sum(d.assumption_ok for d in losses)}/{len(losses)}",
+         "method": "check_dic with k_i = 0, one agent at a time"},
+    ]
+    text = [ks.explain(), mg.explain(), region.explain(), nim.explain()]
+    text += [f"loss of agent {i}: " + d.explain().splitlines()[0] for i, d in enumerate(losses)]
+    figures = {}
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    loci.plot(ax=ax)
+    figures["loci"] = (fig, "Eigenvalue loci of L_M ⊗ C(s)/s along the indented D-contour "
+                            "(paper Fig. 3/5), with the critical point -1/k")
+    if math.isfinite(ks.value):
+        ksamp = np.linspace(0.05, 0.98, 12) * ks.value
+        gam = [ni_margin(C, net, float(x)).gamma for x in ksamp]
+        fig2, ax2 = plt.subplots(figsize=(6, 3.5))
+        ax2.plot(ksamp, gam, "o-")
+        ax2.axvline(k, color="gray", ls="--", label="operating k")
+        ax2.set_xlabel("k")
+        ax2.set_ylabel("NI margin gamma*(k)")
+        ax2.grid(alpha=0.3)
+        ax2.legend()
+        figures["ni_margin"] = (fig2, "NI robustness margin gamma*(k) for 0 < k < k*")
+        json_out["ni_margin_curve"] = {"k": ksamp, "gamma": gam}
+    if prob.uncertainty is not None:
+        rk = robust_kstar(C, net, prob.uncertainty)
+        json_out["robust_kstar"] = rk.to_dict()
+        summary.append({"quantity": "robust k* over [uncertainty]", "value": rk.value,
+                        "method": f"exact k* per member; worst found by {rk.how} search"})
+        text.append(rk.explain())
+    return {"result": {"kstar": ks, "margins": mg, "losses": losses, "loci": loci, "ni_margin": nim},
+            "json": json_out, "text": "\n\n".join(text), "summary": summary, "figures": figures}
+
+
+# ------------------------------------------------------------------------------- proofs
+def prove_stage(prob: Any) -> dict:
+    """The paper's chain of results checked exactly on the problem's data, and the findings."""
+    from .proofs import prove_problem
+
+    proofs = prove_problem(prob)
+    summary = [{"quantity": f"claim {p.claim}", "value": p.verdict,
+                "method": "; ".join(sorted({s.method for s in p.steps}))} for p in proofs]
+    text = "\n\n".join(p.explain() for p in proofs)
+    return {"result": proofs, "json": {"proofs": [p.to_dict() for p in proofs]}, "text": text,
+            "summary": summary}
+
+
+# --------------------------------------------------------------------------- simulation
+def simulate_stage(prob: Any, out: Any = None) -> dict:
+    """Simulate the problem's scenario; figures in the paper's style (Figs. 8-12)."""
+    from .errors import ProblemError
+    from .sim import plot as simplot
+    from .sim import simulate
+
+    if prob.scenario is None:
+        raise ProblemError("nothing to simulate: the problem has no [simulation] section",
+                           file=str(prob.path), section="simulation")
+    res = simulate(prob)
+    m = res.metrics
+    summary = [
+        {"quantity": "simulation verdict", "value": m.verdict, "method": f"engine: {res.engine}"},
+        {"quantity": f"settling time to {m.tolerance:g} m [s]",
+         "value": m.settling_time if m.settling_time is not None else "not settled",
+         "method": "last time the formation error norm exceeds the tolerance"},
+        {"quantity": "peak formation error [m]", "value": m.peak_error, "method": "max over agents and time"},
+        {"quantity": "min inter-robot distance [m]", "value": m.min_distance, "method": "sampled output"},
+    ]
+    figures = {
+        "arena": (simplot.plot_arena(res),
+                  "Arena snapshots with graph edges and the target (paper Figs. 8, 11)"),
+        "trajectories": (simplot.plot_trajectories(res), "Trajectories (paper Fig. 12)"),
+        "errors": (simplot.plot_errors(res), "Formation error x/y vs time (paper Fig. 10)"),
+    }
+    if res.wheel_speeds is not None:
+        figures["wheels"] = (simplot.plot_wheel_speeds(res), "Wheel speeds (paper Fig. 9)")
+    if out is not None:
+        from pathlib import Path as _P
+
+        _P(out).mkdir(parents=True, exist_ok=True)
+        for name, (fig, _) in figures.items():
+            fig.savefig(_P(out) / f"{prob.name}-{name}.png", dpi=110, bbox_inches="tight")
+    return {"result": res, "json": res.to_dict(), "text": res.explain(), "summary": summary,
+            "figures": figures}
+
+
+# ------------------------------------------------------------------------------- driver
+def certify_problem_stage(prob: Any) -> dict:
+    """Certification stage of a problem: the controller, and L_M ⊗ C through Lemma 1."""
+    res = certify_stage(prob.controller, prob.certify)
+    certs = list(res["certificates"])
+    summary = [{"quantity": f"C(s) {c.property.upper()} ({c.method})", "value": c.verdict,
+                "method": _how(c)} for c in certs]
+    if prob.network is not None:
+        from .network import networked
+
+        for prop in prob.certify.properties:
+            if prop in ("ni", "sni"):
+                c = certify(networked(prob.controller, prob.network), prop)
+                certs.append(c)
+                summary.append({"quantity": f"L_M ⊗ C(s) {prop.upper()}", "value": c.verdict,
+                                "method": _how(c)})
+    figures = {}
+    if prob.controller.is_siso:
+        figures["im_c"] = (_im_plot(prob.controller, certs), "Im C(jω) on a log axis: negative "
+                           "for all ω > 0 is the SNI condition (the certificates decide it grid-free)")
+    text = "\n\n".join(c.explain() for c in certs)
+    return {"result": certs, "json": {"certificates": [c.to_dict() for c in certs]}, "text": text,
+            "summary": summary, "figures": figures}
+
+
+def _how(c: Any) -> str:
+    return {"exact": "Sturm sequence in exact rational arithmetic",
+            "lmi": "NI lemma LMI (facially reduced, Clarabel), witness re-verified in float64",
+            "spectral": "imaginary-axis zeros of a Rosenbrock pencil, samples re-evaluated",
+            "auto": "exact for SISO, else LMI + spectral",
+            "lemma1": "Lemma 1: certificate of C plus exact symmetry and Cholesky of L_M",
+            }.get(c.method, c.method)
+
+
+def _im_plot(C: Any, certs: list) -> Any:
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .lti import freqresp
+
+    w = np.logspace(-2, 2, 1500)
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.semilogx(w, freqresp(C, w)[:, 0, 0].imag, label="Im C(jω)")
+    ax.axhline(0, color="k", lw=0.8)
+    for c in certs:
+        v = c.witness.get("violation") if isinstance(c.witness, dict) else None
+        if isinstance(v, dict) and "omega" in v:
+            wv = float(v["omega"])
+            ax.plot([wv], [freqresp(C, [wv])[0, 0, 0].imag], "rx", ms=9, label=f"witness ({c.method})")
+    ax.set_xlabel("ω [rad/s]")
+    ax.set_ylabel("Im C(jω)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    return fig
+
+
+_STAGES = {"certify": certify_problem_stage, "analyse": analyse_stage, "prove": prove_stage,
+           "simulate": simulate_stage, "kstar": kstar_stage}
+
+
+def run_stage(stage: str, prob: Any) -> dict:
+    """Run one named stage on a problem."""
+    from .errors import ArgumentError
+
+    if stage not in _STAGES:
+        raise ArgumentError(f"unknown stage {stage!r}; known: {sorted(_STAGES)}")
+    return _STAGES[stage](prob)

@@ -31,7 +31,7 @@ __all__ = ["certify", "Certificate", "Check", "PROPERTIES", "METHODS"]
 METHODS = ("auto", "exact", "lmi", "spectral")
 
 #: SISO models up to this order go to the exact method under ``method="auto"``
-AUTO_EXACT_MAX_ORDER = 40
+AUTO_EXACT_MAX_ORDER = 20
 
 
 def certify(system: Any, property: str = "sni", method: str = "auto", **options: Any) -> Certificate:

@@ -35,11 +35,15 @@ __all__ = [
     "sym_operator",
     "null_basis",
     "orth_complement",
+    "krylov_basis",
     "AffineSubspace",
     "solve_affine",
     "Block",
     "build_block",
     "drop_constant_null",
+    "restrict_block",
+    "linear_map_matrix",
+    "reduce_by_dual",
 ]
 
 _SQRT2 = np.sqrt(2.0)
@@ -92,6 +96,28 @@ def null_basis(M: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     _, s, vt = np.linalg.svd(M, full_matrices=True)
     r = int(np.sum(s > tol))
     return vt[r:].T.copy(), s
+
+
+def krylov_basis(A: np.ndarray, B: np.ndarray, rtol: float) -> np.ndarray:
+    """Orthonormal basis of ``range[B, AB, A^2 B, ...]`` (block-Krylov staircase with full
+    re-orthogonalisation). A new direction is kept when its singular value exceeds ``rtol``
+    times the norm of the map that produced it (``||B||`` first, then ``||A||``)."""
+    n = A.shape[0]
+    U = np.zeros((n, 0))
+    W = B
+    scale = float(np.linalg.norm(B, 2)) if B.size else 0.0
+    nA = float(np.linalg.norm(A, 2)) if A.size else 0.0
+    while U.shape[1] < n and W.size:
+        for _ in range(2):
+            W = W - U @ (U.T @ W)
+        u, sv, _ = np.linalg.svd(W, full_matrices=False)
+        r = int(np.sum(sv > max(rtol * scale, np.finfo(float).tiny)))
+        if r == 0:
+            break
+        U = np.hstack([U, u[:, :r]])
+        W = A @ u[:, :r]
+        scale = nA
+    return U
 
 
 def orth_complement(W: np.ndarray, tol: float) -> np.ndarray:
@@ -219,11 +245,108 @@ def drop_constant_null(block: Block, tol: float) -> tuple[Block, np.ndarray]:
         return block, np.zeros((0, 0))
     mats = np.concatenate([block.g.reshape(r, r)] +
                           [block.F[:, k].reshape(r, r) for k in range(block.F.shape[1])], axis=1)
-    u, s, _ = np.linalg.svd(mats, full_matrices=True)
+    u, s, _ = np.linalg.svd(mats, full_matrices=False)
     k = int(np.sum(s > tol))
     if k == r:
         return block, np.zeros((r, 0))
     keep, gone = u[:, :k], u[:, k:]
-    Fk = np.einsum("ia,ijd,jb->abd", keep, block.F.reshape(r, r, -1), keep).reshape(k * k, -1)
+    return restrict_block(block, keep), gone
+
+
+def restrict_block(block: Block, keep: np.ndarray) -> Block:
+    """The block restricted to ``range(keep)`` (orthonormal columns, block coordinates)."""
+    r, k = block.r, keep.shape[1]
+    d = block.F.shape[1]
+    F3 = block.F.T.reshape(d, r, r)
+    Fk = (keep.T[None] @ F3 @ keep[None]).reshape(d, k * k).T
     gk = (keep.T @ block.g.reshape(r, r) @ keep).reshape(-1)
-    return Block(block.name, block.V @ keep, gk, Fk), gone
+    return Block(block.name, block.V @ keep, gk, Fk)
+
+
+def linear_map_matrix(apply_lin: Callable[[np.ndarray], np.ndarray], q: int,
+                      right: np.ndarray, chunk: int = 256) -> np.ndarray:
+    """Matrix of the linear map ``svec(X) -> vec(apply_lin(X) @ right)`` (row-major)."""
+    nn = q * (q + 1) // 2
+    cols = []
+    for lo in range(0, nn, chunk):
+        hi = min(nn, lo + chunk)
+        Xs = smat(np.eye(nn)[lo:hi], q)
+        cols.append((apply_lin(Xs) @ right[None]).reshape(hi - lo, -1).T)
+    return np.hstack(cols) if cols else np.zeros((0, 0))
+
+
+def _face_equalities(blocks: list[Block], Us: list[np.ndarray | None]):
+    rows, rhs = [], []
+    for b, U in zip(blocks, Us):
+        if U is None:
+            continue
+        d = b.F.shape[1]
+        F3 = b.F.T.reshape(d, b.r, b.r)
+        rows.append((F3 @ U[None]).reshape(d, -1).T)
+        rhs.append(-(b.g.reshape(b.r, b.r) @ U).reshape(-1))
+    return np.vstack(rows), np.concatenate(rhs)
+
+
+def _lsq(Ez: np.ndarray, fz: np.ndarray, rank_tol: float):
+    u, s, vt = np.linalg.svd(Ez, full_matrices=True)
+    r = int(np.sum(s > rank_tol * max(1.0, s[0] if s.size else 1.0)))
+    z0 = vt[:r].T @ ((u[:, :r].T @ fz) / s[:r])
+    return z0, vt[r:].T, r, (float(s[r - 1]) if r else np.inf)
+
+
+def reduce_by_dual(space: AffineSubspace, blocks: list[Block], Zs: list[np.ndarray | None],
+                   z_tol: float, rank_tol: float,
+                   polish: int = 30) -> tuple[AffineSubspace, list[Block], int]:
+    """One facial-reduction step from dual matrices ``Z_i >= 0`` with ``sum <Z_i, S_i(z)> = 0``.
+
+    If every ``S_i(z) >= 0`` then ``<Z_i, S_i(z)> = 0``, hence ``S_i(z) U_i = 0`` for ``U_i``
+    spanning ``range(Z_i)`` (eigenvalues above ``z_tol * max eig``). A dual computed by an
+    interior-point method gives ``U_i`` only to a few digits, so ``U_i`` is *polished*:
+    alternately solve ``S_i(z) U_i = 0`` in least squares and replace ``U_i`` by the
+    eigenvectors of the ``k_i`` smallest eigenvalues of ``S_i(z)`` (``polish`` rounds, stopped
+    when the equalities are consistent to rounding). The equalities are then solved by SVD
+    (``rank_tol``) and each block is restricted to ``range(U_i)^perp``. Returns the new
+    subspace (original ``svec`` coordinates), the blocks and the number of directions removed.
+    """
+    Us: list[np.ndarray | None] = []
+    ks: list[int] = []
+    for b, Z in zip(blocks, Zs):
+        if Z is None or b.r == 0:
+            Us.append(None)
+            ks.append(0)
+            continue
+        lam, vec = np.linalg.eigh(0.5 * (Z + Z.T))
+        big = lam > z_tol * lam[-1] if lam[-1] > 0 else np.zeros_like(lam, bool)
+        k = int(np.sum(big))
+        Us.append(vec[:, big] if k else None)
+        ks.append(k)
+    removed = sum(ks)
+    if removed == 0 or all(U is None for U in Us):
+        return space, blocks, 0
+    scale = max(1.0, max(float(np.max(np.abs(b.F))) if b.F.size else 0.0 for b in blocks),
+                max(float(np.max(np.abs(b.g))) if b.g.size else 0.0 for b in blocks))
+    for _ in range(polish):
+        Ez, fz = _face_equalities(blocks, Us)
+        z0, Nz, r, sig = _lsq(Ez, fz, rank_tol)
+        res = float(np.linalg.norm(Ez @ z0 - fz))
+        if res <= 1e3 * np.finfo(float).eps * scale * max(1.0, float(np.linalg.norm(z0))):
+            break
+        for i, (b, k) in enumerate(zip(blocks, ks)):
+            if k:
+                Si = b.value(z0)
+                Us[i] = np.linalg.eigh(Si)[1][:, :k]
+    Ez, fz = _face_equalities(blocks, Us)
+    z0, Nz, r, sig = _lsq(Ez, fz, rank_tol)
+    E_res = float(np.linalg.norm(Ez @ z0 - fz))
+    x0 = space.x0 + space.N @ z0
+    N = space.N @ Nz
+    new_space = AffineSubspace(space.q, x0, N, space.rank + r, min(space.sigma_min, sig),
+                               max(space.residual, E_res), space.tol)
+    new_blocks = []
+    for b, U in zip(blocks, Us):
+        moved = Block(b.name, b.V, b.g + b.F @ z0, b.F @ Nz)
+        if U is None:
+            new_blocks.append(moved)
+        else:
+            new_blocks.append(restrict_block(moved, orth_complement(U, 0.5)))
+    return new_space, new_blocks, removed

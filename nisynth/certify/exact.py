@@ -1,0 +1,1293 @@
+"""Exact certification of SISO negative-imaginary properties (rational arithmetic, no grid).
+
+For ``G = N/D`` with rational coefficients (ni-theory.md section 3.4, design.md section 3
+"Exact SISO test"):
+
+* ``N(s) D(-s)`` is a real polynomial; at ``s = jw`` its odd part gives
+  ``Im( N(jw) D(-jw) ) = -w q(w^2)`` and its even part ``Re( N(jw) D(-jw) ) = r(w^2)``.
+  With ``d(x) = |D(j sqrt x)|^2``,
+
+  ``G(jw) = (r(x) - j w q(x)) / d(x)``,  ``H(w) = -2 Im G(jw) = 2 w q(x) / d(x)``,  ``x = w^2``.
+
+* Write ``q = x^k qt`` with ``qt(0) != 0``. On ``w > 0`` away from pole frequencies the
+  sign of ``H`` is the sign of ``qt(w^2)``. Root counts on ``(0, inf)`` come from Sturm
+  chains ``p0 = qt, p1 = qt', p_{i+1} = -rem(p_{i-1}, p_i)`` computed over Q; the number
+  of distinct roots in ``(0, inf)`` is ``V(0) - V(inf)`` (sign variations). The chain is
+  the certificate.
+
+Properties (ni-theory.md 1.1-1.5, 3.4):
+
+* **SNI**: ``D`` Hurwitz (exact Routh array over Q; a zero in the first column means not
+  Hurwitz), ``deg N <= deg D``, ``qt`` has no root in ``(0, inf)`` and ``qt(0) > 0``.
+* **NI** (Mabrok et al. 2014 definition, free-body poles allowed): no pole in ``Re s > 0``;
+  imaginary-axis poles ``jw0`` (``w0 > 0``) simple with residue
+  ``K0 = lim (s - jw0) j G(s) = j N(jw0) / D'(jw0)`` real and ``>= 0``; a pole at the origin
+  at most double with ``lim s^2 G(s) >= 0``; in the square-free factorisation
+  ``qt = prod f_i^i`` every factor of odd multiplicity has no root in ``(0, inf)``, and
+  ``qt(0) > 0`` (or ``q`` identically zero).
+* **SSNI**: SNI, ``k = 0`` (``lim_{w->0} H/w = 2 q(0)/d(0) > 0``) and ``deg q = deg D - 1``
+  (``lim_{w->inf} w H(w) > 0``), ni-theory.md 1.4.
+* **Lossless NI**: NI and ``q`` identically zero (``H = 0``), ni-theory.md 1.5.
+
+Pole location, exactly. Let ``D = s^k0 Dp`` with ``Dp(0) != 0`` and
+``S = gcd(Dp(s), Dp(-s))`` (monic). ``S`` collects every root ``r`` of ``Dp`` whose mirror
+``-r`` is also a root, with its multiplicity; in particular all imaginary-axis roots. ``S``
+is even, ``S(s) = beta(-s^2)``; its roots are on the imaginary axis exactly when every root
+of ``beta`` is real and positive (Sturm count of each square-free factor), and the axis
+poles are ``+-j sqrt(x0)`` for the positive roots ``x0`` of ``beta``, with multiplicity
+their multiplicity in ``beta``. The rest ``Dp / S`` has no pair of roots ``+-r``, hence no
+imaginary-axis root, and its Routh array over Q decides whether it is Hurwitz. Residue
+signs at an algebraic ``x0`` are decided exactly: ``x0`` is held by a rational isolating
+interval of a square-free polynomial, which is bisected until the polynomial whose sign is
+wanted has no root in it (its Sturm count is 0); no floating point is involved.
+
+Failure witnesses can be re-evaluated by a user: a rational frequency ``w*`` with
+``Im G(jw*) > 0`` computed exactly (a :class:`fractions.Fraction`), also re-evaluated in
+float64 through :func:`nisynth.lti.freqresp`; an exact polynomial factor holding a pole in
+the closed right half plane; a residue sign; or, for an SNI failure that only touches
+zero, the exact root as a polynomial with a rational isolating interval.
+
+Rational data. When the model carries ``rational`` coefficients (transfer-function input)
+they are used as given (``rational_source`` says whether they were exact rationals or
+binary64 floats converted exactly). Otherwise the float matrices are converted exactly
+(``Fraction(float)``) and ``G = N/D`` is computed exactly from
+``det(sI - A + BC) = det(sI - A) (1 + C (sI - A)^{-1} B)`` (characteristic polynomials over
+Q, python-flint). The transfer function of the given realization is used when its exact
+common factor has as many roots as :func:`nisynth.lti.minreal` found hidden modes;
+otherwise the float minimal realization is converted. The gcd of ``N`` and ``D`` is
+cancelled exactly. In every case the verdict is exact for the rational data analysed.
+
+Rounding sensitivity. An exact verdict on binary64 data can hinge on coefficients that are
+pure rounding noise: a similarity transform of a relative-degree-two model leaves
+``CB ~ 1e-17`` instead of 0 (the data then have relative degree one, and ``CB < 0`` makes them
+exactly non-NI), and ``det A ~ 1e-17`` replaces a free-body pole at the origin. For
+float-derived data the certifier therefore also analyses the transfer function with such
+rounding-level coefficients set to zero (Markov parameters ``|CB| <= tol ||C|| ||B||``,
+``|CAB| <= tol ||C|| ||A|| ||B||`` for state-space data; trailing denominator coefficients
+small against the adjacent one at the scale ``max(|poles|, ||A||)``; ``tol = 100 n eps``).
+When the two verdicts differ the certificate is ``"inconclusive"`` and names the
+coefficients; exact rational input is never second-guessed.
+
+Options (besides ``realization``, ``rtol``, ``minreal_tol``): ``max_denominator_bits``
+(default :data:`DEFAULT_MAX_BITS`), the largest bit length of a coefficient numerator or
+denominator accepted; larger data give ``"inconclusive"`` instead of an unbounded
+computation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+from flint import fmpq, fmpq_mat, fmpq_poly
+
+from ..errors import ArgumentError
+from ..lti import LTISystem, as_system, freqresp
+from .certificate import Certificate, Check
+from .common import Prepared, check_options, fail_certificate, prepare, rel_tol
+
+__all__ = ["certify_exact", "exact_transfer_function", "DEFAULT_MAX_BITS"]
+
+#: default of the ``max_denominator_bits`` option
+DEFAULT_MAX_BITS = 1 << 15
+
+_EPS = float(np.finfo(float).eps)
+
+
+# =============================================================== polynomial helpers
+def _fq(c: Any) -> fmpq:
+    """Exact rational value of an int, Fraction or binary64 float."""
+    f = c if isinstance(c, Fraction) else Fraction(c)
+    return fmpq(f.numerator, f.denominator)
+
+
+def _fr(c: fmpq) -> Fraction:
+    return Fraction(int(c.p), int(c.q))
+
+
+def _poly_hi(coeffs: Any) -> fmpq_poly:
+    """Polynomial from coefficients listed highest power first."""
+    return fmpq_poly([_fq(c) for c in reversed(list(coeffs))])
+
+
+def _coeffs_hi(p: fmpq_poly) -> tuple[Fraction, ...]:
+    cs = p.coeffs()
+    return tuple(_fr(c) for c in reversed(cs)) if cs else (Fraction(0),)
+
+
+def _sign(v: Any) -> int:
+    return (v > 0) - (v < 0)
+
+
+def _reflect(p: fmpq_poly) -> fmpq_poly:
+    """``p(-s)``."""
+    return fmpq_poly([c if i % 2 == 0 else -c for i, c in enumerate(p.coeffs())])
+
+
+def _even_odd(p: fmpq_poly) -> tuple[fmpq_poly, fmpq_poly]:
+    """``(E, O)`` with ``p(jw) = E(w^2) + j w O(w^2)`` for real ``w``."""
+    c = p.coeffs()
+    ev = [c[i] if (i // 2) % 2 == 0 else -c[i] for i in range(0, len(c), 2)]
+    od = [c[i] if (i // 2) % 2 == 0 else -c[i] for i in range(1, len(c), 2)]
+    return fmpq_poly(ev), fmpq_poly(od)
+
+
+def _from_x_to_s2(f: fmpq_poly) -> fmpq_poly:
+    """``f(-s^2)``: the polynomial in ``s`` whose roots are ``+-j sqrt(x)`` for roots ``x`` of f."""
+    out = []
+    for i, c in enumerate(f.coeffs()):
+        out += [c if i % 2 == 0 else -c, fmpq(0)]
+    g = fmpq_poly(out[:-1] if out else [])
+    return -g if not g.is_zero() and g.leading_coefficient() < 0 else g
+
+
+def _fmt(p: fmpq_poly, var: str = "x") -> str:
+    """Readable exact string, e.g. ``5*x^2 - 7*x + 12`` (sympy-parsable)."""
+    cs = p.coeffs()
+    terms = []
+    for i in range(len(cs) - 1, -1, -1):
+        c = cs[i]
+        if c == 0:
+            continue
+        a = -c if c < 0 else c
+        mon = "" if i == 0 else (var if i == 1 else f"{var}^{i}")
+        body = mon if (mon and a == 1) else (f"{a}*{mon}" if mon else str(a))
+        terms.append(("-" if c < 0 else "+", body))
+    if not terms:
+        return "0"
+    out = ("-" if terms[0][0] == "-" else "") + terms[0][1]
+    for sg, body in terms[1:]:
+        out += f" {sg} {body}"
+    return out
+
+
+def _brief(p: fmpq_poly, var: str = "x", limit: int = 160) -> str:
+    """Exact string when short, else a float rendering marked ``~`` (the exact polynomial
+    is kept in the witness)."""
+    txt = _fmt(p, var)
+    if len(txt) <= limit:
+        return txt
+    cs = p.coeffs()
+    terms = [f"{float(c):+.6g}*{var}^{i}" for i, c in reversed(list(enumerate(cs))) if c != 0]
+    return "~ " + " ".join(terms) + " (exact in the witness)"
+
+
+def _brief_num(c: fmpq, limit: int = 60) -> str:
+    txt = str(c)
+    return txt if len(txt) <= limit else f"~{float(c):.10g}"
+
+
+def _bits(p: fmpq_poly) -> int:
+    return max([max(int(c.p).bit_length(), int(c.q).bit_length()) for c in p.coeffs()] + [0])
+
+
+def _trailing_zeros(p: fmpq_poly) -> int:
+    cs = p.coeffs()
+    k = 0
+    while k < len(cs) and cs[k] == 0:
+        k += 1
+    return k
+
+
+# ------------------------------------------------------------------ Sturm chains
+def _primitive(p: fmpq_poly) -> fmpq_poly:
+    """Positive multiple of ``p`` with coprime integer coefficients (same signs everywhere)."""
+    z = p.numer()
+    c = z.content()
+    return fmpq_poly(z) / c if c != 0 else p
+
+
+def _sturm(p: fmpq_poly) -> list[fmpq_poly]:
+    """Sturm chain over Q: ``p0 = p``, ``p1 = p'``, and ``p_{i+1}`` the primitive positive
+    multiple of ``-rem(p_{i-1}, p_i)`` (positive scaling leaves every sign variation unchanged
+    and keeps the coefficients small)."""
+    chain = [p]
+    dp = p.derivative()
+    if dp.is_zero():
+        return chain
+    chain.append(dp)
+    while chain[-1].degree() > 0:
+        r = chain[-2] % chain[-1]
+        if r.is_zero():
+            break
+        chain.append(_primitive(-r))
+    return chain
+
+
+def _variations(chain: list[fmpq_poly], x: fmpq | None) -> int:
+    """Sign variations of the chain at ``x`` (``None`` means ``+inf``), zeros skipped."""
+    signs = [_sign(p.leading_coefficient()) if x is None else _sign(p(x)) for p in chain]
+    signs = [s for s in signs if s != 0]
+    return sum(1 for a, b in zip(signs, signs[1:]) if a != b)
+
+
+def _count(chain: list[fmpq_poly], a: fmpq, b: fmpq | None) -> int:
+    """Distinct roots of ``chain[0]`` in ``(a, b]`` (requires ``chain[0](a) != 0``)."""
+    return _variations(chain, a) - _variations(chain, b)
+
+
+def _root_bound(p: fmpq_poly) -> fmpq:
+    """Cauchy bound: every root satisfies ``|x| < 1 + max |c_i / c_n|``."""
+    cs = p.coeffs()
+    lc = cs[-1]
+    m = fmpq(0)
+    for c in cs[:-1]:
+        v = c / lc
+        v = -v if v < 0 else v
+        if v > m:
+            m = v
+    return m + 1
+
+
+@dataclass(frozen=True)
+class _Root:
+    """A real root held by a square-free rational polynomial and an isolating interval
+    ``(lo, hi)`` with ``poly(lo) != 0 != poly(hi)`` (``lo == hi``: the root is rational)."""
+
+    poly: fmpq_poly
+    lo: fmpq
+    hi: fmpq
+    mult: int = 1
+
+    @property
+    def exact(self) -> bool:
+        return self.lo == self.hi
+
+    def approx(self) -> float:
+        return float((self.lo + self.hi) / 2)
+
+    def refine(self, rel: float = 1e-12) -> _Root:
+        """Bisect (sign change: the root is simple) until ``hi - lo <= rel * hi``."""
+        lo, hi, f = self.lo, self.hi, self.poly
+        if lo == hi:
+            return self
+        tol = _fq(rel) if rel > 0 else fmpq(0)
+        slo = _sign(f(lo))
+        while hi - lo > tol * hi:
+            mid = (lo + hi) / 2
+            sm = _sign(f(mid))
+            if sm == 0:
+                return _Root(f, mid, mid, self.mult)
+            if sm == slo:
+                lo = mid
+            else:
+                hi = mid
+        return _Root(f, lo, hi, self.mult)
+
+    def halve(self) -> _Root:
+        mid = (self.lo + self.hi) / 2
+        sm = _sign(self.poly(mid))
+        if sm == 0:
+            return _Root(self.poly, mid, mid, self.mult)
+        if sm == _sign(self.poly(self.lo)):
+            return _Root(self.poly, mid, self.hi, self.mult)
+        return _Root(self.poly, self.lo, mid, self.mult)
+
+    def interval(self) -> list[Fraction]:
+        return [_fr(self.lo), _fr(self.hi)]
+
+
+def _dyadic(x: Any) -> fmpq:
+    man, exp = x.man_exp()
+    man, exp = int(man), int(exp)
+    return fmpq(man * 2**exp) if exp >= 0 else fmpq(man, 2**-exp)
+
+
+def _isolate_positive(f: fmpq_poly, mult: int = 1, chain: list[fmpq_poly] | None = None) -> list[_Root]:
+    """Isolate the roots in ``(0, inf)`` of a square-free ``f`` with ``f(0) != 0``.
+
+    The number of roots is the Sturm count ``V(0) - V(inf)``. Candidate intervals come from
+    Arb's certified complex root isolation (python-flint); they are accepted only after an
+    exact check (rational end points in ``(0, inf)``, a sign change of ``f`` across each,
+    pairwise disjoint, as many as the Sturm count), otherwise Sturm bisection is used.
+    """
+    if f.degree() < 1:
+        return []
+    chain = chain if chain is not None else _sturm(f)
+    zero = fmpq(0)
+    total = _count(chain, zero, None)
+    if total == 0:
+        return []
+    try:
+        out = []
+        for z, _m in f.numer().complex_roots():
+            if not z.imag.is_zero():
+                continue
+            mid, rad = _dyadic(z.real.mid()), _dyadic(z.real.rad())
+            if f(mid) == 0:
+                if mid > 0:
+                    out.append(_Root(f, mid, mid, mult))
+                continue
+            rad = rad * 2 if rad > 0 else abs(mid) / 2**60 + fmpq(1, 2**1000)
+            lo, hi = mid - rad, mid + rad
+            if hi <= 0:
+                continue
+            if lo <= 0 or f(lo) * f(hi) >= 0:
+                raise ValueError("unverified root ball")
+            out.append(_Root(f, lo, hi, mult))
+        out.sort(key=lambda r: r.lo)
+        if len(out) == total and all(a.hi < b.lo for a, b in zip(out, out[1:])):
+            return out
+    except ValueError:
+        pass
+    return _bisect_positive(f, chain, mult)
+
+
+def _bisect_positive(f: fmpq_poly, chain: list[fmpq_poly], mult: int) -> list[_Root]:
+    """Sturm bisection with dyadic end points on ``(0, 2^k]`` (Cauchy bound)."""
+    zero = fmpq(0)
+    bound = fmpq(2) ** max(1, math.ceil(math.log2(float(_root_bound(f)))) + 1)
+    out: list[_Root] = []
+    stack = [(zero, bound)]
+    while stack:
+        lo, hi = stack.pop()
+        c = _count(chain, lo, hi)
+        if c == 0:
+            continue
+        if c == 1:
+            out.append(_Root(f, lo, hi, mult))
+            continue
+        mid = (lo + hi) / 2
+        if f(mid) == 0:
+            out.append(_Root(f, mid, mid, mult))
+            eps = (hi - lo) / 4
+            while True:
+                a, b = mid - eps, mid + eps
+                if f(a) != 0 and f(b) != 0 and _count(chain, a, b) == 1:
+                    break
+                eps /= 2
+            stack += [(lo, a), (b, hi)]
+        else:
+            stack += [(lo, mid), (mid, hi)]
+    return sorted(out, key=lambda r: r.lo)
+
+
+def _sign_at_root(g: fmpq_poly, root: _Root) -> int:
+    """Exact sign of ``g`` at the root held by ``root`` (Sturm-refined isolation)."""
+    if root.exact:
+        return _sign(g(root.lo))
+    h = root.poly.gcd(g)
+    if h.degree() > 0 and _sign(h(root.lo)) * _sign(h(root.hi)) < 0:
+        return 0
+    chain = _sturm(g)
+    r = root
+    while True:
+        if r.exact:
+            return _sign(g(r.lo))
+        if g(r.lo) != 0 and g(r.hi) != 0 and _count(chain, r.lo, r.hi) == 0:
+            return _sign(g(r.hi))
+        r = r.halve()
+
+
+# ------------------------------------------------------------------ Routh array
+@dataclass(frozen=True)
+class _Routh:
+    column: tuple[fmpq, ...]
+    hurwitz: bool
+    sign_changes: int | None  # None when a zero appeared in the first column
+
+    def text(self) -> str:
+        col = "[" + ", ".join(_brief_num(c, 40) for c in self.column) + "]"
+        if self.sign_changes is None:
+            return f"Routh first column {col} (zero entry: not Hurwitz)"
+        return f"Routh first column {col}, {self.sign_changes} sign change(s)"
+
+
+def _routh(p: fmpq_poly) -> _Routh:
+    """Routh array over Q: Hurwitz iff all ``deg p + 1`` first-column entries are positive
+    (leading coefficient made positive); a zero entry means not Hurwitz."""
+    c = list(reversed(p.coeffs()))
+    n = len(c) - 1
+    if c[0] < 0:
+        c = [-v for v in c]
+    if n <= 0:
+        return _Routh((c[0],), True, 0)
+    width = n // 2 + 1
+    r0 = c[0::2] + [fmpq(0)] * (width - len(c[0::2]))
+    r1 = c[1::2] + [fmpq(0)] * (width - len(c[1::2]))
+    col = [r0[0], r1[0]]
+    for _ in range(2, n + 1):
+        if r1[0] == 0:
+            break
+        new = [(r1[0] * r0[j + 1] - r0[0] * r1[j + 1]) / r1[0] for j in range(width - 1)] + [fmpq(0)]
+        r0, r1 = r1, new
+        col.append(r1[0])
+    if any(v == 0 for v in col):
+        return _Routh(tuple(col), False, None)
+    changes = sum(1 for a, b in zip(col, col[1:]) if _sign(a) != _sign(b))
+    return _Routh(tuple(col), changes == 0, changes)
+
+
+def _rhp_root(p: fmpq_poly) -> complex:
+    """Root of largest real part (numerical, for display only)."""
+    roots = [complex(r) for r, _ in p.complex_roots()]
+    return max(roots, key=lambda z: z.real)
+
+
+# ================================================================ pole structure
+@dataclass(frozen=True)
+class _Poles:
+    k0: int  # multiplicity of the pole at s = 0
+    sym: fmpq_poly  # gcd(Dp(s), Dp(-s)), even
+    rest: fmpq_poly  # Dp / sym: no imaginary-axis roots
+    rest_routh: _Routh
+    axis: tuple[_Root, ...]  # positive roots x0 = w0^2 of beta, with multiplicity
+    off_axis: tuple[fmpq_poly, ...]  # factors f(-s^2) of sym holding right-half-plane roots
+
+    @property
+    def rhp(self) -> bool:
+        return (not self.rest_routh.hurwitz) or bool(self.off_axis)
+
+
+def _pole_structure(den: fmpq_poly) -> _Poles:
+    k0 = _trailing_zeros(den)
+    dp = den.right_shift(k0) if k0 else den
+    sym = dp.gcd(_reflect(dp))
+    rest = dp // sym
+    axis: list[_Root] = []
+    off: list[fmpq_poly] = []
+    if sym.degree() > 0:
+        beta, odd = _even_odd(sym)
+        if not odd.is_zero():  # pragma: no cover - gcd(p(s), p(-s)) is even when p(0) != 0
+            raise AssertionError("symmetric part of the denominator is not even")
+        _, facs = beta.factor_squarefree()
+        for f, m in facs:
+            roots = _isolate_positive(f, int(m))
+            axis += roots
+            if len(roots) < f.degree():
+                off.append(_from_x_to_s2(f))
+    axis.sort(key=lambda r: r.lo)
+    return _Poles(k0, sym, rest, _routh(rest), tuple(axis), tuple(off))
+
+
+def _rhp_witness(poles: _Poles) -> dict:
+    """An exact polynomial factor of the denominator holding a root with ``Re s > 0``."""
+    if not poles.rest_routh.hurwitz:
+        _, facs = poles.rest.factor()
+        for f, _m in facs:
+            rt = _routh(f)
+            if not rt.hurwitz:
+                z = _rhp_root(f)
+                return {"factor": _fmt(f, "s"), "routh": rt.text(), "root": z,
+                        "why": "irreducible factor with no imaginary-axis root that fails the Routh test"}
+    f = poles.off_axis[0]
+    return {"factor": _fmt(f, "s"), "root": _rhp_root(f),
+            "why": "factor of gcd(D(s), D(-s)) whose roots come in pairs +-r off the imaginary axis"}
+
+
+# ============================================================ exact transfer function
+def _tf_from_matrices(sys: LTISystem) -> tuple[fmpq_poly, fmpq_poly]:
+    """Exact ``(N, D)`` of a SISO realization with the float entries taken as rationals."""
+    n = sys.n
+    d = _fq(float(sys.D[0, 0]))
+    if n == 0:
+        return fmpq_poly([d]), fmpq_poly([1])
+    A = fmpq_mat(n, n, [_fq(float(v)) for v in sys.A.ravel()])
+    B = fmpq_mat(n, 1, [_fq(float(v)) for v in sys.B.ravel()])
+    C = fmpq_mat(1, n, [_fq(float(v)) for v in sys.C.ravel()])
+    ch_a = A.charpoly()
+    ch_m = (A - B * C).charpoly()
+    return ch_m - ch_a + ch_a * d, ch_a
+
+
+@dataclass(frozen=True)
+class _TF:
+    num: fmpq_poly
+    den: fmpq_poly  # positive leading coefficient
+    cancelled: fmpq_poly  # monic common factor removed
+    source: str  # "exact", "float" or "state-space"
+    note: str
+    exact_hidden: bool  # the cancelled factor is exactly the realization's hidden part
+
+
+def _cancel(num: fmpq_poly, den: fmpq_poly) -> tuple[fmpq_poly, fmpq_poly, fmpq_poly]:
+    g = num.gcd(den) if not num.is_zero() else den / den.leading_coefficient()
+    num, den = num // g, den // g
+    if den.leading_coefficient() < 0:
+        num, den = -num, -den
+    return num, den, g
+
+
+def _exact_tf(prep: Prepared) -> _TF:
+    orig = prep.original
+    hidden = int(prep.reduction.hidden.size)
+    if orig.rational is not None:
+        num, den, g = _cancel(_poly_hi(orig.rational[0]), _poly_hi(orig.rational[1]))
+        src = orig.rational_source or "exact"
+        note = ("coefficients are exact rationals as given" if src == "exact" else
+                "float64 coefficients were converted exactly to rationals (Fraction(float)); "
+                "the verdict is exact for those binary64 values")
+        return _TF(num, den, g, src, note, g.degree() == hidden)
+    base = ("state-space matrices (float64) converted exactly to rationals; transfer function "
+            "computed exactly from characteristic polynomials over Q")
+    num, den, g = _cancel(*_tf_from_matrices(orig))
+    if g.degree() == hidden:
+        return _TF(num, den, g, "state-space", base + " of the given realization", True)
+    num, den, g = _cancel(*_tf_from_matrices(prep.minimal))
+    return _TF(num, den, g, "state-space",
+               base + f" of the minimal realization (the given one has {hidden} hidden mode(s) by "
+               "tolerance, not exactly cancelling)", False)
+
+
+def exact_transfer_function(system: Any) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...], str]:
+    """Exact coprime ``(num, den, source)`` of a SISO model, highest power first.
+
+    ``den`` has a positive leading coefficient; the scaling of the data is kept.
+
+    Uses the model's rational coefficients when present, otherwise the exact transfer
+    function of its (float) realization; the gcd is cancelled exactly. ``source`` is
+    ``"exact"``, ``"float"`` or ``"state-space"``.
+    """
+    sys = as_system(system)
+    if not sys.is_siso:
+        raise ArgumentError(f"exact_transfer_function needs a SISO system; got {sys.m} inputs, "
+                            f"{sys.p} outputs")
+    if sys.rational is not None:
+        num, den, _ = _cancel(_poly_hi(sys.rational[0]), _poly_hi(sys.rational[1]))
+        src = sys.rational_source or "exact"
+    else:
+        num, den, _ = _cancel(*_tf_from_matrices(sys))
+        src = "state-space"
+    return _coeffs_hi(num), _coeffs_hi(den), src
+
+
+#: relative size (per unit of degree) below which a coefficient of float-derived data counts
+#: as rounding noise in :func:`_rounding_alternative`
+ROUNDING_RTOL = 100 * _EPS
+
+
+def _log_abs(c: fmpq) -> float:
+    """``log|c|`` without overflow (``-inf`` for 0)."""
+    if c == 0:
+        return -math.inf
+    return (math.log(abs(int(c.p))) if abs(int(c.p)) < 2**1000 else int(c.p).bit_length() * math.log(2)) - \
+        (math.log(int(c.q)) if int(c.q) < 2**1000 else int(c.q).bit_length() * math.log(2))
+
+
+def _negligible(coeffs: list[fmpq], rho: float, tol: float, from_top: bool, kmax: int = 3) -> list[int]:
+    """Indices (ascending powers) of the end coefficients that are at rounding level.
+
+    With the weights ``u_j = |c_j| rho^j`` (size of each term at ``|s| = rho``), the ``k``
+    end coefficients next to ``c_e`` (the ``k``-th from the chosen end, nonzero) are
+    negligible when every ``u`` among them is ``<= tol * u_e``; the smallest such ``k <= kmax``
+    is used. Only nonzero coefficients are returned.
+    """
+    m = len(coeffs) - 1
+    if m < 1:
+        return []
+    lr = math.log(rho)
+    lw = [_log_abs(c) + j * lr for j, c in enumerate(coeffs)]
+    order = list(range(m, -1, -1)) if from_top else list(range(m + 1))
+    lt = math.log(tol)
+    for k in range(1, min(kmax, m) + 1):
+        e = order[k]
+        if coeffs[e] == 0:
+            continue
+        ends = order[:k]
+        if all(lw[i] <= lt + lw[e] for i in ends):
+            return [i for i in ends if coeffs[i] != 0]
+    return []
+
+
+def _markov_negligible(ncf: list[fmpq], den: fmpq_poly, norms: dict, tol: float) -> list[int]:
+    """Leading coefficients of ``N - G(inf) D`` whose Markov parameters are at rounding level:
+    ``|CB| <= tol ||C|| ||B||`` and then ``|CAB| <= tol ||C|| ||A|| ||B||`` (``CB = nu_{n-1}/d_n``,
+    ``CAB = (nu_{n-2} - d_{n-1} CB)/d_n`` for ``N - G(inf) D = sum nu_i s^i``, ``D = sum d_i s^i``)."""
+    n = den.degree()
+    dc = den.coeffs()
+    lc = dc[n]
+    cb = ncf[n - 1] / lc
+    scale = norms["C"] * norms["B"]
+    if cb == 0 or abs(float(cb)) > tol * scale:
+        return []
+    out = [n - 1]
+    if n >= 2:
+        cab = (ncf[n - 2] - dc[n - 1] * cb) / lc
+        if cab != 0 and abs(float(cab)) <= tol * scale * max(norms["A"], _EPS):
+            out.append(n - 2)
+    return out
+
+
+def _rounding_alternative(tf: _TF, sys: LTISystem) -> tuple[_TF, str] | None:
+    """For float-derived data: the transfer function with rounding-level coefficients set to
+    zero (leading coefficients of the strictly proper numerator, e.g. a ``CB ~ 1e-17`` left by
+    a similarity transform of a relative-degree-two model, and trailing coefficients of the
+    denominator, e.g. ``det A ~ 1e-17`` for a free-body model), judged against the adjacent
+    coefficient (:func:`_negligible`) with the scale ``rho = max |pole|`` (and ``||A||_2`` for
+    state-space data, whose numerator is judged by its Markov parameters,
+    :func:`_markov_negligible`). ``None`` if there are none."""
+    if tf.source == "exact" or tf.den.degree() < 1:
+        return None
+    n = tf.den.degree()
+    dcf = [float(c) for c in tf.den.coeffs()]
+    if not all(math.isfinite(v) for v in dcf):
+        return None
+    rts = np.roots(dcf[::-1])
+    rho = float(np.max(np.abs(rts))) if rts.size else 0.0
+    norms = sys.norms()
+    if tf.source == "state-space":
+        rho = max(rho, norms["A"])
+    rho = rho if rho > 0 and math.isfinite(rho) else 1.0
+    tol = ROUNDING_RTOL * n
+    dfeed = tf.num.coeffs()[n] / tf.den.leading_coefficient() if tf.num.degree() == n else fmpq(0)
+    nsp = tf.num - tf.den * dfeed
+    ncf = nsp.coeffs() + [fmpq(0)] * (n - len(nsp.coeffs()))
+    dco = tf.den.coeffs()
+    zn = _markov_negligible(ncf, tf.den, norms, tol) if tf.source == "state-space" else \
+        _negligible(ncf, rho, tol, True)
+    zd = _negligible(dco, rho, tol, False)
+    if not zn and not zd:
+        return None
+    for i in zn:
+        ncf[i] = fmpq(0)
+    for i in zd:
+        dco[i] = fmpq(0)
+    den2 = fmpq_poly(dco)
+    num2, den2, g = _cancel(fmpq_poly(ncf) + den2 * dfeed, den2)
+    what = ("rounding-level coefficient(s) "
+            + ", ".join([f"s^{i} of N - G(inf) D: {float(nsp.coeffs()[i]):.3g}" for i in zn]
+                        + [f"s^{i} of D: {float(tf.den.coeffs()[i]):.3g}" for i in zd]))
+    return _TF(num2, den2, g, tf.source, tf.note, tf.exact_hidden), what
+
+
+# ================================================================== the analysis
+@dataclass
+class _Analysis:
+    tf: _TF
+    q: fmpq_poly
+    r: fmpq_poly
+    d: fmpq_poly
+    k: int
+    qt: fmpq_poly
+    chain: list[fmpq_poly]
+    v0: int | None
+    vinf: int | None
+    sqf: list[tuple[fmpq_poly, int, int]]  # (factor, multiplicity, roots in (0, inf))
+    poles: _Poles
+    routh: _Routh
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def q_zero(self) -> bool:
+        return self.q.is_zero()
+
+    @property
+    def qt0(self) -> fmpq:
+        return self.qt(fmpq(0))
+
+    @property
+    def n_pos_roots(self) -> int:
+        return 0 if self.v0 is None else self.v0 - self.vinf
+
+    @property
+    def odd_roots(self) -> int:
+        return sum(c for _, m, c in self.sqf if m % 2 == 1)
+
+    @property
+    def ni_frequency_ok(self) -> bool:
+        return self.q_zero or (self.odd_roots == 0 and self.qt0 > 0)
+
+    def im_g(self, w: Fraction) -> Fraction | None:
+        """Exact ``Im G(jw)`` at a rational ``w`` (``None`` at a pole)."""
+        x = _fq(w * w)
+        dv = self.d(x)
+        if dv == 0:
+            return None
+        return -w * _fr(self.q(x)) / _fr(dv)
+
+    def g_float(self, w: float) -> complex:
+        """``G(jw)`` from the exact polynomials, evaluated in binary64 from exact values."""
+        wf = Fraction(w)
+        x = _fq(wf * wf)
+        dv = _fr(self.d(x))
+        return complex(float(_fr(self.r(x)) / dv), float(-wf * _fr(self.q(x)) / dv))
+
+
+def _analyse(tf: _TF) -> _Analysis:
+    num, den = tf.num, tf.den
+    p = num * _reflect(den)
+    r, odd = _even_odd(p)
+    q = -odd
+    de, do = _even_odd(den)
+    d = de * de + fmpq_poly([0, 1]) * do * do
+    poles = _pole_structure(den)
+    if q.is_zero():
+        return _Analysis(tf, q, r, d, 0, q, [], None, None, [], poles, _routh(den))
+    k = _trailing_zeros(q)
+    qt = q.right_shift(k) if k else q
+    chain = _sturm(qt)
+    zero = fmpq(0)
+    v0, vinf = _variations(chain, zero), _variations(chain, None)
+    sqf = []
+    chains: list[list[fmpq_poly]] = []
+    if qt.degree() > 0:
+        _, facs = qt.factor_squarefree()
+        for f, m in facs:
+            fchain = chain if len(facs) == 1 and m == 1 else _sturm(f)
+            sqf.append((f, int(m), _count(fchain, zero, None)))
+            chains.append(fchain)
+    an = _Analysis(tf, q, r, d, k, qt, chain, v0, vinf, sqf, poles, _routh(den))
+    an.extra["chains"] = chains
+    return an
+
+
+# ------------------------------------------------------------------ residues
+@dataclass(frozen=True)
+class _Residue:
+    root: _Root
+    real: bool
+    sign: int  # sign of K0 when real
+    approx: complex
+
+
+def _axis_residues(an: _Analysis) -> list[_Residue]:
+    """``K0 = j N(jw0)/D'(jw0) = (-w0 sigma(x0) + j rho(x0)) / |D'(jw0)|^2`` with
+    ``rho = Ne De' + x No Do'`` and ``sigma = No De' - Ne Do'``."""
+    if not an.poles.axis:
+        return []
+    ne, no = _even_odd(an.tf.num)
+    dd = an.tf.den.derivative()
+    de, do = _even_odd(dd)
+    xpoly = fmpq_poly([0, 1])
+    rho = ne * de + xpoly * no * do
+    sigma = no * de - ne * do
+    mag = de * de + xpoly * do * do
+    out = []
+    for root in an.poles.axis:
+        if root.mult != 1:
+            continue
+        real = _sign_at_root(rho, root) == 0
+        sg = -_sign_at_root(sigma, root)
+        rr = root.refine(1e-15)
+        x0 = rr.approx()
+        w0 = math.sqrt(x0)
+        m = float(mag(_fq(x0)))
+        approx = complex(-w0 * float(sigma(_fq(x0))) / m, float(rho(_fq(x0))) / m)
+        out.append(_Residue(root, real, sg, approx))
+    return out
+
+
+# ------------------------------------------------------------------ witnesses
+def _rational_sqrt_inside(lo: fmpq, hi: fmpq | None) -> Fraction:
+    """A rational ``w > 0`` with ``lo < w^2 < hi`` (``hi = None``: no upper bound)."""
+    L = _fr(lo)
+    H = None if hi is None else _fr(hi)
+    mid = (L + H) / 2 if H is not None else L + 1
+    w = Fraction(math.sqrt(float(mid)) or 1.0)
+    for _ in range(200):
+        if w * w > L and (H is None or w * w < H):
+            return w
+        w = (w + mid / w) / 2  # Newton step towards sqrt(mid), exact
+    raise AssertionError("no rational point found in a nonempty interval")  # pragma: no cover
+
+
+def _scale(an: _Analysis) -> float:
+    """Characteristic frequency: geometric mean of the nonzero pole and zero magnitudes."""
+    mags = []
+    for p in (an.tf.den, an.tf.num):
+        if p.degree() > 0:
+            c = [float(v) for v in p.coeffs()]
+            if all(math.isfinite(v) for v in c):
+                rts = np.roots(c[::-1])
+                mags += [abs(z) for z in rts if np.isfinite(z) and abs(z) > 0]
+    if not mags:
+        return 1.0
+    s = float(np.exp(np.mean(np.log(mags))))
+    return s if math.isfinite(s) and s > 0 else 1.0
+
+
+def _find_violation(an: _Analysis, scale: float, sys: LTISystem) -> dict:
+    """Rational ``w*`` with ``Im G(jw*) > 0`` near the largest violation: the float64
+    objective ``Im G(jw)`` (freqresp of the realization) is maximised on each interval where
+    ``q < 0``, the maximiser rationalised, and the value re-computed exactly."""
+    from scipy.optimize import minimize_scalar
+
+    roots: list[_Root] = []
+    for (f, m, c), ch in zip(an.sqf, an.extra["chains"]):
+        if m % 2 == 1 and c:
+            roots += [r.refine(1e-10) for r in _isolate_positive(f, m, ch)]
+    roots.sort(key=lambda r: r.lo)
+    changed = True
+    while changed:  # make the isolating intervals disjoint
+        changed = False
+        for i in range(len(roots) - 1):
+            if roots[i].hi >= roots[i + 1].lo:
+                roots[i], roots[i + 1] = roots[i].halve(), roots[i + 1].halve()
+                changed = True
+    pole_w = [math.sqrt(r.approx()) for r in an.poles.axis]
+
+    def img_many(ws: Any) -> np.ndarray:
+        try:
+            with np.errstate(all="ignore"):
+                v = freqresp(sys, ws)[:, 0, 0].imag
+        except Exception:  # noqa: BLE001 - a grid point on a pole: no float value there
+            v = np.full(len(ws), -np.inf)
+        return np.where(np.isfinite(v), v, -np.inf)
+
+    def img(w: float) -> float:
+        return float(img_many([w])[0])
+
+    sgn = _sign(an.qt0)
+    bounds = [fmpq(0)] + [b for r in roots for b in (r.lo, r.hi)] + [None]
+    cands = []
+    for i in range(len(roots) + 1):
+        lo, hi = bounds[2 * i], bounds[2 * i + 1]
+        if sgn < 0:
+            wl = math.sqrt(float(lo))
+            wh = math.sqrt(float(hi)) if hi is not None else max(1e3 * scale, 1e2 * wl, 1.0)
+            a = wl * (1 + 1e-9) if wl > 0 else min(1e-3 * scale, wh * 1e-3)
+            b = wh * (1 - 1e-9)
+            grid = np.geomspace(a, b, 257) if b > a else np.array([])
+            grid = [w for w in grid if all(abs(w - p) > 1e-3 * p for p in pole_w)]
+            vals = img_many(grid) if grid else np.array([])
+            if vals.size:
+                j = int(np.argmax(vals))
+                w_best, f_best = grid[j], float(vals[j])
+                lo_b, hi_b = grid[max(j - 1, 0)], grid[min(j + 1, len(grid) - 1)]
+                if hi_b > lo_b:
+                    res = minimize_scalar(lambda w: -img(w), bounds=(lo_b, hi_b), method="bounded",
+                                          options={"xatol": 1e-12 * hi_b})
+                    if -res.fun > f_best:
+                        w_best, f_best = float(res.x), float(-res.fun)
+                cands.append((f_best, w_best, lo, hi))
+            else:
+                cands.append((0.0, None, lo, hi))
+        sgn = -sgn
+    cands.sort(key=lambda c: -c[0] if math.isfinite(c[0]) else math.inf)
+    for f_best, w_best, lo, hi in cands:
+        best: tuple[Fraction, Fraction] | None = None
+        if w_best is not None:
+            for kd in range(0, 17):
+                wq = Fraction(w_best).limit_denominator(10 ** kd) if kd < 16 else Fraction(w_best)
+                if wq <= 0:
+                    continue
+                v = an.im_g(wq)
+                if v is None or v <= 0:
+                    continue
+                if best is None or v > best[1]:
+                    best = (wq, v)
+                if f_best > 0 and v >= (1 - 1e-3) * Fraction(f_best):
+                    break
+        if best is None:
+            wq = _rational_sqrt_inside(lo, hi)
+            v = an.im_g(wq)
+            if v is not None and v > 0:
+                best = (wq, v)
+        if best is not None:
+            wq, v = best
+            return {"omega": float(wq), "omega_exact": wq, "im_G": float(v), "im_G_exact": v,
+                    "H": -2 * float(v)}
+    raise AssertionError("no violating frequency found although q < 0 somewhere")  # pragma: no cover
+
+
+def _touch_witness(an: _Analysis) -> dict:
+    """The smallest root of ``qt`` in ``(0, inf)`` (all such roots have even multiplicity
+    here): ``Im G(jw0) = 0`` exactly there."""
+    best: _Root | None = None
+    for f, m, c in an.sqf:
+        if not c:
+            continue
+        _, irr = f.factor()
+        for g, _mm in irr:
+            for r in _isolate_positive(g, m):
+                if best is None or r.hi <= best.lo:
+                    best = r
+    assert best is not None
+    r = best.refine(1e-15)
+    out = {"touch": True, "x_poly": _fmt(r.poly, "x"), "x_interval": r.interval(),
+           "multiplicity": r.mult, "omega_interval": [math.sqrt(float(r.lo)), math.sqrt(float(r.hi))],
+           "omega": math.sqrt(r.approx()), "im_G_exact": Fraction(0), "im_G": 0.0}
+    if r.exact:
+        x0 = _fr(r.lo)
+        a, b = math.isqrt(x0.numerator), math.isqrt(x0.denominator)
+        if a * a == x0.numerator and b * b == x0.denominator:
+            out["omega_exact"] = Fraction(a, b)
+    return out
+
+
+_PROBES = (Fraction(1), Fraction(3, 2), Fraction(7, 3), Fraction(1, 3), Fraction(11, 2), Fraction(1, 7),
+           Fraction(13, 3), Fraction(2, 9))
+
+
+def _regular_point(an: _Analysis, scale: float) -> Fraction:
+    """A rational frequency at least 5% away from every imaginary-axis pole frequency."""
+    pole_w = [math.sqrt(r.approx()) for r in an.poles.axis]
+    sc = Fraction(scale).limit_denominator(1000) or Fraction(1)
+    for p in _PROBES:
+        w = p * sc
+        if all(abs(float(w) - pw) > 0.05 * pw for pw in pole_w) and an.im_g(w) is not None:
+            return w
+    raise AssertionError("no regular probe frequency")  # pragma: no cover
+
+
+def _nonzero_im_witness(an: _Analysis, scale: float) -> dict:
+    """A rational frequency where ``Im G(jw) != 0`` (refutes losslessness)."""
+    for w in (Fraction(1), Fraction(scale).limit_denominator(1000), Fraction(3, 2), Fraction(7, 3),
+              Fraction(1, 3), Fraction(11, 2), Fraction(1, 7)):
+        v = an.im_g(w) if w > 0 else None
+        if v is not None and v != 0:
+            return {"omega": float(w), "omega_exact": w, "im_G": float(v), "im_G_exact": v,
+                    "H": -2 * float(v)}
+    raise AssertionError("q is not zero but vanishes at every probe")  # pragma: no cover
+
+
+# ------------------------------------------------------------------ float64 checks
+def _float_tol(sys: LTISystem, w: float, g: complex, rtol: float | None) -> float:
+    cond = float(np.linalg.cond(1j * w * np.eye(sys.n) - sys.A)) if sys.n else 1.0
+    return (1e3 * rel_tol(sys, rtol) + 1e3 * _EPS * cond) * max(1.0, abs(g))
+
+
+def _float_system(tf: _TF, prep: Prepared) -> LTISystem:
+    """The float64 realization whose transfer function the exact data describe: the given one
+    (for rational data, or when its exact common factor matches the hidden modes), otherwise
+    the minimal one."""
+    return prep.original if (tf.source in ("exact", "float") or tf.exact_hidden) else prep.minimal
+
+
+def _cross_check(an: _Analysis, prep: Prepared, scale: float, rtol: float | None) -> Check:
+    """The exact transfer function and the float64 realization agree at test frequencies."""
+    pole_w = [math.sqrt(r.approx()) for r in an.poles.axis]
+    ws = []
+    for base in (0.37, 1.0, 2.9):
+        w = base * scale
+        for _ in range(20):
+            if all(abs(w - p) > 1e-2 * p for p in pole_w):
+                break
+            w *= 1.13
+        ws.append(w)
+    sys = _float_system(an.tf, prep)
+    gf = freqresp(sys, ws)[:, 0, 0]
+    worst, ok = 0.0, True
+    for w, g in zip(ws, gf):
+        try:
+            ge = an.g_float(w)
+        except (OverflowError, ZeroDivisionError):
+            ge = complex(math.nan, math.nan)
+        err = abs(complex(g) - ge)
+        if not math.isfinite(err):
+            ok, worst = False, math.inf
+            continue
+        tol = _float_tol(sys, w, ge, rtol)
+        worst = max(worst, err / tol if tol > 0 else math.inf)
+        ok &= err <= tol
+    det = ("float64 freqresp of the realization matches the exact transfer function at "
+           f"w = {', '.join(f'{w:.4g}' for w in ws)} (worst error/tol = {worst:.2g})")
+    if not ok:
+        det = ("float64 freqresp of the realization deviates from the exact transfer function "
+               f"(worst error/tol = {worst:.2g}); the realization is too ill-conditioned to "
+               "confirm the exact data")
+    return Check("float64 cross-check of the exact transfer function", True if ok else None,
+                 worst, 1.0, det)
+
+
+def _recheck_violation(viol: dict, sys: LTISystem, rtol: float | None) -> Check:
+    w = viol["omega"]
+    g = complex(freqresp(sys, [w])[0, 0, 0])
+    tol = _float_tol(sys, w, g, rtol)
+    if viol.get("touch"):
+        ok = abs(g.imag) <= max(tol, 1e3 * _EPS * max(1.0, abs(g)))
+        return Check("float64 re-evaluation: Im G(j w0) = 0", True if ok else None, g.imag, tol,
+                     f"freqresp gives Im G(j {w:.10g}) = {g.imag:.3g} (exact value 0)")
+    ok = g.imag > tol
+    det = f"freqresp gives Im G(j {w:.10g}) = {g.imag:.6g} (exact {viol['im_G']:.6g})"
+    if not ok:
+        det += "; float64 cannot resolve this violation, the exact value decides"
+    return Check("float64 re-evaluation: Im G(j w*) > 0", True if ok else None, g.imag, tol, det)
+
+
+# ================================================================= checks per property
+def _strict_checks(an: _Analysis, prop: str) -> tuple[list[Check], dict]:
+    checks: list[Check] = []
+    wit: dict = {}
+    n = an.tf.den.degree()
+    rt = an.routh
+    checks.append(Check("denominator Hurwitz", rt.hurwitz, rt.text(),
+                        None, "D(s) = " + _brief(an.tf.den, "s") + ("" if rt.hurwitz else
+                                                                  ": not Hurwitz")))
+    if not rt.hurwitz:
+        wit["pole"] = _pole_witness(an)
+    if an.q_zero:
+        checks.append(Check("q has no root in (0,inf)", False, "q = 0 identically", None,
+                            "Im G(jw) = 0 for every w: not strictly NI"))
+    else:
+        cnt = an.n_pos_roots
+        checks.append(Check("q has no root in (0,inf)", cnt == 0,
+                            f"V(0) - V(inf) = {an.v0} - {an.vinf} = {cnt}", None,
+                            f"Sturm count of qt = {_brief(an.qt)} on (0, inf)"))
+        qt0 = an.qt0
+        checks.append(Check("q(0+) > 0", qt0 > 0, str(qt0), None,
+                            f"qt(0) = {_brief_num(qt0)} with q = x^{an.k} qt"))
+    if prop == "ssni":
+        q0 = an.q(fmpq(0)) if not an.q_zero else fmpq(0)
+        checks.append(Check("q(0) > 0", q0 > 0, str(q0), None,
+                            "lim_{w->0+} H(w)/w = 2 q(0)/d(0) = "
+                            f"{2 * q0 / an.d(fmpq(0)) if an.d(fmpq(0)) != 0 else 'undefined'}"))
+        dq = an.q.degree()
+        lim = (2 * an.q.leading_coefficient() / an.d.leading_coefficient()) if dq == n - 1 else 0
+        checks.append(Check("deg q = deg D - 1", dq == n - 1, f"deg q = {dq}, deg D = {n}", None,
+                            f"lim_{{w->inf}} w H(w) = {lim}"))
+    return checks, wit
+
+
+def _pole_witness(an: _Analysis) -> dict:
+    po = an.poles
+    if po.rhp:
+        return {"kind": "right-half-plane pole", **_rhp_witness(po)}
+    if po.k0 > 0:
+        return {"kind": "pole at s = 0", "factor": f"s^{po.k0}" if po.k0 > 1 else "s",
+                "multiplicity": po.k0}
+    r = po.axis[0].refine(1e-15)
+    return {"kind": "imaginary-axis pole", "factor": _fmt(_from_x_to_s2(r.poly), "s"),
+            "x_interval": r.interval(), "omega": math.sqrt(r.approx()), "multiplicity": r.mult}
+
+
+def _ni_checks(an: _Analysis, prop: str) -> tuple[list[Check], dict]:
+    checks: list[Check] = []
+    wit: dict = {}
+    po = an.poles
+    det = f"D = s^{po.k0} S R with S = gcd(Dp(s), Dp(-s)) = {_brief(po.sym, 's')}; R: {po.rest_routh.text()}"
+    if po.sym.degree() > 0:
+        det += ("; S has all its roots on the imaginary axis" if not po.off_axis else
+                "; S has roots off the imaginary axis (pairs +-r, one in Re s > 0)")
+    val = ("no pole in Re s > 0" if not po.rhp else
+           f"pole(s) in Re s > 0: {'R fails the Routh test' if not po.rest_routh.hurwitz else ''}"
+           f"{'; ' if (not po.rest_routh.hurwitz and po.off_axis) else ''}"
+           f"{'S has roots off the axis' if po.off_axis else ''}")
+    checks.append(Check("no pole in Re s > 0", not po.rhp, val, None, det))
+    if po.rhp:
+        wit["pole"] = {"kind": "right-half-plane pole", **_rhp_witness(po)}
+    multi = [r for r in po.axis if r.mult > 1]
+    axis_txt = [f"w0 = {math.sqrt(r.refine(1e-12).approx()):.10g} (x0 root of {_fmt(r.poly)} in "
+                f"[{r.lo}, {r.hi}]), multiplicity {r.mult}" for r in po.axis]
+    checks.append(Check("imaginary-axis poles simple", not multi, axis_txt or "none", None,
+                        f"{len(po.axis)} pole pair(s) +-j w0 with w0 > 0"))
+    if multi and "pole" not in wit:
+        r = multi[0].refine(1e-15)
+        wit["pole"] = {"kind": "repeated imaginary-axis pole", "factor": _fmt(_from_x_to_s2(r.poly), "s"),
+                       "multiplicity": r.mult, "omega": math.sqrt(r.approx()), "x_interval": r.interval()}
+    checks.append(Check("pole at s = 0 at most double", po.k0 <= 2, po.k0, None,
+                        f"pole at the origin of multiplicity {po.k0}"))
+    if po.k0 > 2 and "pole" not in wit:
+        wit["pole"] = {"kind": "pole at s = 0 of multiplicity > 2", "factor": f"s^{po.k0}",
+                       "multiplicity": po.k0}
+    if po.k0 in (1, 2):
+        dp = an.tf.den.right_shift(po.k0)
+        lim = an.tf.num(fmpq(0)) / dp(fmpq(0))
+        name = "lim s^2 G(s) >= 0" if po.k0 == 2 else "lim s G(s) >= 0"
+        why = ("Mabrok et al. (2014) condition 4" if po.k0 == 2 else
+               "implied by H(w) >= 0 as w -> 0+ (H ~ 2 lim sG / w)")
+        checks.append(Check(name, lim >= 0, str(lim), None, f"exact limit {lim}; {why}"))
+        if lim < 0 and "pole" not in wit:
+            wit["pole"] = {"kind": "negative origin residue", "limit": _fr(lim), "multiplicity": po.k0}
+    for res in _axis_residues(an):
+        w0 = math.sqrt(res.root.refine(1e-12).approx())
+        ok = res.real and res.sign > 0
+        val = (f"K0 = {res.approx.real:.10g}" if res.real else
+               f"K0 = {res.approx.real:.6g} + {res.approx.imag:.6g}j (not real)")
+        checks.append(Check(f"residue at j{w0:.6g} real and >= 0", ok, val, None,
+                            "K0 = lim (s - j w0) j G(s); realness and sign decided exactly on an "
+                            f"isolating interval [{res.root.lo}, {res.root.hi}] of x0 = w0^2"))
+        if not ok and "pole" not in wit:
+            wit["pole"] = {"kind": "imaginary-axis residue not real >= 0", "omega": w0,
+                           "K0": res.approx, "factor": _fmt(_from_x_to_s2(res.root.poly), "s")}
+    if an.q_zero:
+        checks.append(Check("q identically zero (H(w) = 0 for w > 0)", True, "q = 0", None,
+                            "Im G(jw) = 0 wherever defined"))
+    else:
+        facs = [f"({_fmt(f)})^{m}: {c} root(s) in (0,inf)" for f, m, c in an.sqf]
+        checks.append(Check("odd-multiplicity factors of q have no root in (0,inf)", an.odd_roots == 0,
+                            facs or "qt constant", None,
+                            "square-free factorisation of qt with Sturm counts of each factor"))
+        qt0 = an.qt0
+        checks.append(Check("q(0+) > 0", qt0 > 0, str(qt0), None,
+                            f"qt(0) = {_brief_num(qt0)} with q = x^{an.k} qt"))
+        if prop == "lossless":
+            checks.append(Check("q identically zero (H(w) = 0 for w > 0)", False, _fmt(an.q), None,
+                                "Im G(jw) is not identically zero: not lossless"))
+    return checks, wit
+
+
+# ==================================================================== entry point
+def _inconclusive(prep: Prepared, checks: list[Check], reasons: list[str], witness: dict | None = None
+                  ) -> Certificate:
+    return Certificate(prep.prop, "inconclusive", "exact", witness=witness or {}, checks=tuple(checks),
+                       reasons=tuple(reasons), system=prep.info)
+
+
+def _resolve_hidden(prep: Prepared, tf: _TF, checks: list[Check]) -> tuple[list[Check], bool]:
+    """Decide a marginal hidden-mode check exactly when the exactly cancelled factor is the
+    hidden part of the realization (strict properties need it Hurwitz)."""
+    c = prep.marginal
+    if c is None:
+        return checks, True
+    if c.name != "hidden modes stable" or not tf.exact_hidden or tf.cancelled.degree() == 0:
+        return checks, False
+    rt = _routh(tf.cancelled)
+    new = Check("hidden modes stable", rt.hurwitz, rt.text(), None,
+                f"exact: cancelled common factor {_brief(tf.cancelled, 's')} "
+                f"{'is' if rt.hurwitz else 'is not'} Hurwitz (float test was marginal)")
+    return [new if x is c else x for x in checks], True
+
+
+def certify_exact(system: LTISystem, prop: str, **options: Any) -> Certificate:
+    """Certify NI / SNI / SSNI / lossless NI of a SISO model exactly (Sturm sequences).
+
+    Parameters
+    ----------
+    system : model
+        Anything :func:`nisynth.lti.as_system` accepts; must be SISO.
+    prop : {"ni", "sni", "ssni", "lossless"}
+    **options
+        ``realization`` ("internal" or "transfer"), ``rtol``, ``minreal_tol`` (see
+        :func:`nisynth.certify.common.prepare`) and ``max_denominator_bits``.
+
+    Returns
+    -------
+    Certificate
+        ``method = "exact"``. ``witness`` holds ``num``, ``den`` (after exact cancellation),
+        ``q``, ``sturm_chain``, ``sign_variations`` and, on failure, ``violation``
+        (``omega``, ``omega_exact``, ``im_G``, ``im_G_exact``) or ``pole``.
+
+    Raises
+    ------
+    ArgumentError
+        Not SISO, unknown option, or a bad option value.
+    """
+    opts = check_options("exact", options)
+    sys0 = as_system(system)
+    if not sys0.is_siso:
+        raise ArgumentError(f"method='exact' needs a SISO system; got {sys0.m} inputs, {sys0.p} outputs")
+    max_bits = opts.get("max_denominator_bits", DEFAULT_MAX_BITS)
+    if max_bits is None:
+        max_bits = DEFAULT_MAX_BITS
+    if isinstance(max_bits, bool) or not isinstance(max_bits, (int, np.integer)) or max_bits < 1:
+        raise ArgumentError(f"max_denominator_bits must be a positive integer, got {max_bits!r}")
+    rtol = opts.get("rtol")
+    prep = prepare(sys0, prop, realization=opts.get("realization", "internal"),
+                   minreal_tol=opts.get("minreal_tol"), rtol=rtol)
+    prop = prep.prop
+    if prep.failed is not None:
+        return fail_certificate(prep, "exact")
+    tf = _exact_tf(prep)
+    checks = list(prep.checks)
+    checks, decided = _resolve_hidden(prep, tf, checks)
+    if not decided:
+        return _inconclusive(prep, checks, [prep.marginal.detail, "exact method: marginal precondition"])
+    bits = max(_bits(tf.num), _bits(tf.den))
+    if bits > max_bits:
+        return _inconclusive(prep, checks, [f"exact coefficients need {bits} bits > max_denominator_bits "
+                                            f"= {max_bits}; raise the option to decide exactly"])
+    verdict, checks, witness, reasons = _certify_tf(tf, prep, prop, rtol, checks)
+    alt = _rounding_alternative(tf, _float_system(tf, prep))
+    if alt is not None:
+        alt_tf, what = alt
+        v2, _, _, r2 = _certify_tf(alt_tf, prep, prop, rtol, [])
+        same = v2 == verdict
+        det = (f"{what}; with them set to zero the verdict is also '{v2}'" if same else
+               f"{what}; the exact data give '{verdict}' but with them set to zero the verdict is "
+               f"'{v2}' ({r2[0]}): the verdict depends on rounding; give exact rational data")
+        checks.append(Check("verdict insensitive to rounding-level coefficients", True if same else None,
+                            _fmt(alt_tf.num, "s") + " / " + _fmt(alt_tf.den, "s"), ROUNDING_RTOL, det))
+        witness["rounding_alternative"] = {"num": _fmt(alt_tf.num, "s"), "den": _fmt(alt_tf.den, "s"),
+                                           "verdict": v2}
+        if not same:
+            reasons = [f"inconclusive: exact verdict '{verdict}' for the binary64 data, '{v2}' once "
+                       "rounding-level coefficients are removed"] + reasons
+            verdict = "inconclusive"
+    return Certificate(prop, verdict, "exact", witness=witness, checks=tuple(checks), reasons=tuple(reasons),
+                       system=prep.info)
+
+
+def _certify_tf(tf: _TF, prep: Prepared, prop: str, rtol: float | None, checks: list[Check]
+                ) -> tuple[str, list[Check], dict, list[str]]:
+    """Checks, witness, verdict and reasons for one exact transfer function."""
+    checks = list(checks)
+    an = _analyse(tf)
+    scale = _scale(an)
+    witness: dict[str, Any] = {
+        "num": _fmt(tf.num, "s"), "den": _fmt(tf.den, "s"),
+        "num_coeffs": _coeffs_hi(tf.num), "den_coeffs": _coeffs_hi(tf.den),
+        "coefficients": "exact" if tf.source == "exact" else "float converted exactly",
+        "cancelled": {"factor": _fmt(tf.cancelled, "s"), "degree": tf.cancelled.degree()},
+        "q": _fmt(an.q), "q_coeffs": _coeffs_hi(an.q), "k": an.k, "qt": _fmt(an.qt),
+        "d": _fmt(an.d), "r": _fmt(an.r),
+        "sturm_chain": [_fmt(p) for p in an.chain],
+        "sturm_chain_rule": "p0 = qt, p1 = qt', p_{i+1} = positive multiple of -rem(p_{i-1}, p_i)",
+        "sign_variations": (None if an.v0 is None else
+                            {"at_0": an.v0, "at_inf": an.vinf, "roots_in_(0,inf)": an.n_pos_roots}),
+        "squarefree_factors": [{"factor": _fmt(f), "multiplicity": m, "roots_in_(0,inf)": c}
+                               for f, m, c in an.sqf],
+        "routh_first_column": [str(c) for c in an.routh.column],
+    }
+    checks.append(Check("exact transfer function", True, f"({witness['num']}) / ({witness['den']})", None,
+                        tf.note + (f"; cancelled common factor {witness['cancelled']['factor']}"
+                                   if tf.cancelled.degree() else "")))
+    checks.append(Check("proper (deg N <= deg D)", tf.num.degree() <= tf.den.degree(),
+                        f"deg N = {max(tf.num.degree(), 0)}, deg D = {tf.den.degree()}", None, ""))
+    checks.append(_cross_check(an, prep, scale, rtol))
+    if prop in ("sni", "ssni"):
+        pc, pw = _strict_checks(an, prop)
+    else:
+        pc, pw = _ni_checks(an, prop)
+    checks += pc
+    witness.update(pw)
+
+    freq_fail = (prop in ("sni", "ssni") and (an.q_zero or an.n_pos_roots or an.qt0 <= 0)) or \
+                (prop in ("ni", "lossless") and not an.ni_frequency_ok)
+    if freq_fail:
+        if an.q_zero:
+            w = _regular_point(an, scale)
+            viol = {"omega": float(w), "omega_exact": w, "im_G": 0.0, "im_G_exact": Fraction(0),
+                    "touch": True}
+        elif an.ni_frequency_ok:
+            viol = _touch_witness(an)
+        else:
+            viol = _find_violation(an, scale, _float_system(tf, prep))
+        witness["violation"] = viol
+        checks.append(_recheck_violation(viol, _float_system(tf, prep), rtol))
+    elif prop == "lossless" and not an.q_zero:
+        viol = _nonzero_im_witness(an, scale)
+        witness["violation"] = viol
+        fim = float(freqresp(_float_system(tf, prep), [viol["omega"]])[0, 0, 0].imag)
+        agree = fim != 0 and (fim > 0) == (viol["im_G_exact"] > 0)
+        checks.append(Check("float64 re-evaluation: Im G(j w*) != 0", True if agree else None, fim, None,
+                            f"exact Im G(j {viol['omega_exact']}) = {viol['im_G_exact']}"))
+
+    failed = [c for c in checks if c.passed is False]
+    marginal = [c for c in checks if c.passed is None]
+    name = prop.upper() if prop != "lossless" else "lossless NI"
+    reasons: list[str] = []
+    if failed:
+        verdict = "fails"
+        reasons.append(f"not {name}: {failed[0].name} fails ({_reason_value(failed[0])})")
+        reasons += [f"also fails: {c.name}" for c in failed[1:]]
+        if "violation" in witness and not witness["violation"].get("touch"):
+            v = witness["violation"]
+            rel = "> 0" if v["im_G_exact"] > 0 else "!= 0"
+            val, at = str(v["im_G_exact"]), str(v["omega_exact"])
+            if len(val) + len(at) > 80:
+                val, at = f"{v['im_G']:.6g} (exact rational in the witness)", f"{v['omega']:.10g}"
+            reasons.append(f"Im G(j w*) = {val} {rel} exactly at w* = {at}")
+        elif "violation" in witness:
+            reasons.append(f"Im G(jw) = 0 exactly at w = {witness['violation']['omega']:.10g}")
+    elif marginal:
+        verdict = "inconclusive"
+        reasons.append(f"exact conditions hold but {marginal[0].name} could not be confirmed: "
+                       f"{marginal[0].detail}")
+    else:
+        verdict = "holds"
+        reasons.append(f"G is {name}: every exact condition holds")
+    reasons.append(tf.note)
+    if tf.cancelled.degree():
+        reasons.append(f"cancelled {tf.cancelled.degree()} common root(s): {witness['cancelled']['factor']}")
+    return verdict, checks, witness, reasons
+
+
+def _reason_value(c: Check) -> str:
+    v = c.value
+    if isinstance(v, (list, tuple)):
+        v = "; ".join(map(str, v))
+    return f"{v}" if v is not None else c.detail

@@ -1,0 +1,1158 @@
+"""Communication networks of robot teams: graph, pinning, ``L``, ``P``, ``L_M = L + P``.
+
+A :class:`Network` is an immutable, validated description of M agents exchanging relative
+outputs over a weighted undirected graph (``a_ij = a_ji >= 0``), some of which also receive
+the leader's reference with a pinning gain ``p_i >= 0``. With ``L = D - A`` (``D`` the
+weighted degrees) and ``P = diag(p_i)`` the paper writes ``L_M = L + P``.
+
+Assumption 1 of the reference paper (undirected, connected graph with a root node, the
+leader, that feeds at least one follower) is read on the graph of the agents *plus the
+leader node*, the leader being joined to every pinned agent. That augmented graph is
+connected iff every agent has a path to a pinned agent, and for non-negative weights this
+holds iff ``L_M = L_M^T > 0``:
+
+* ``L_M = sum_{i<j} a_ij (e_i - e_j)(e_i - e_j)^T + P >= 0`` (a sum of PSD terms);
+* ``x^T L_M x = 0`` forces ``x`` constant on every connected component and zero on the
+  pinned agents, so ``L_M`` is singular iff some component contains no pinned agent
+  (its indicator vector lies in the kernel).
+
+:meth:`Network.check` names the agents that break it. :meth:`Network.lambda_max` and
+:meth:`Network.lambda_min` return *certified* brackets (a Rayleigh quotient on one side, a
+floating-point Cholesky / LDL^T inertia proof with a rounding-error bound on the other).
+
+:func:`networked` composes a homogeneous agent (or controller) model ``G`` with a network
+into ``L_M (x) G`` (paper, Lemma 1), which :func:`nisynth.certify` certifies structurally.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from numbers import Integral, Real
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
+
+from .errors import ArgumentError, AssumptionError, NetworkError, ProblemError
+from .lti import LTISystem, as_system
+
+__all__ = [
+    "Network",
+    "EigBound",
+    "NetworkedSystem",
+    "networked",
+    "network_from_dict",
+    "DENSE_MAX",
+    "DENSE_EIG_MAX",
+]
+
+#: dense ``L``, ``P``, ``LM`` are refused above this many agents (use the ``_sparse`` forms)
+DENSE_MAX = 20000
+#: :meth:`Network.eigenvalues` (dense ``eigh``) is refused above this many agents
+DENSE_EIG_MAX = 5000
+#: ``lambda_max`` / ``lambda_min`` use dense factorizations up to this many agents
+DENSE_BOUND_MAX = 1000
+
+_EPS = float(np.finfo(float).eps)
+_U = _EPS / 2  # unit round-off
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+def _ro_sparse(m: sps.spmatrix) -> sps.csr_matrix:
+    m = sps.csr_matrix(m, dtype=float, copy=True)
+    m.sum_duplicates()
+    m.eliminate_zeros()
+    m.sort_indices()
+    for arr in (m.data, m.indices, m.indptr):
+        arr.setflags(write=False)
+    return m
+
+
+def _fmt_set(items: Iterable[int]) -> str:
+    return "{" + ", ".join(str(int(i)) for i in sorted(items)) + "}"
+
+
+def _as_int(x: Any, what: str) -> int:
+    if isinstance(x, bool) or not isinstance(x, (Integral, np.integer)):
+        if isinstance(x, (Real, np.floating)) and float(x).is_integer():
+            return int(x)
+        raise NetworkError(f"{what} must be an integer agent index, got {x!r}")
+    return int(x)
+
+
+def _as_weight(x: Any, what: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (Real, np.floating, np.integer)):
+        raise NetworkError(f"{what} must be a real number, got {x!r}")
+    f = float(x)
+    if not math.isfinite(f):
+        raise NetworkError(f"{what} is non-finite ({f!r}); weights and gains must be finite")
+    return f
+
+
+# ============================================================ certified eigen-bounds
+@dataclass(frozen=True)
+class EigBound:
+    """A certified bracket ``lo <= lambda <= hi`` for an extreme eigenvalue of ``L_M``.
+
+    Attributes
+    ----------
+    value : float
+        Best estimate (a Rayleigh quotient of the computed eigenvector).
+    lo, hi : float
+        Proven bounds (see ``method`` and ``detail``).
+    method : str
+        ``"rayleigh+cholesky"`` (dense), ``"rayleigh+ldl"`` (sparse), or a fallback such as
+        ``"rayleigh+gershgorin"``.
+    detail : str
+        How each side was proven.
+    """
+
+    value: float
+    lo: float
+    hi: float
+    method: str
+    detail: str = ""
+
+    @property
+    def width(self) -> float:
+        return self.hi - self.lo
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "lo": self.lo, "hi": self.hi, "method": self.method,
+                "detail": self.detail}
+
+
+def _gamma(k: int) -> float:
+    """Higham's ``gamma_k = k u / (1 - k u)``."""
+    ku = k * _U
+    return ku / (1.0 - ku)
+
+
+def _psd_lower_bound(S: Any, dense: bool) -> tuple[bool, float, float]:
+    """Try to prove that the symmetric matrix ``S`` is positive semidefinite up to ``-err``.
+
+    Returns ``(ok, min_pivot, err)``: when ``ok`` the factorization succeeded with positive
+    pivots and ``lambda_min(S) >= -err``.
+
+    Dense: ``S + E = R^T R`` with ``|E| <= gamma_{n+1} |R^T||R|`` (Higham, *Accuracy and
+    Stability of Numerical Algorithms*, Thm 10.3), so ``lambda_min(S) >= -||E||_2 >=
+    -2 gamma_{n+1} || |R^T||R| ||_inf`` (factor 2 as a safety margin).
+
+    Sparse: a symmetric-mode SuperLU factorization ``Pr S Pc = L U`` with diagonal pivots
+    (checked: ``Pr = Pc^T``). With ``D = diag(U)`` (all > 0) the matrix ``L D L^T`` is PSD
+    exactly; the residual ``F = L D L^T - P S P^T`` is formed explicitly and bounded in
+    infinity norm, including the rounding of its own evaluation
+    (``gamma_{k+2} (|L||D||L^T| + |S|)``, k the longest row of L), so
+    ``lambda_min(S) >= -||F||``.
+    """
+    if dense:
+        Sd = np.asarray(S, dtype=float)
+        n = Sd.shape[0]
+        try:
+            R, _ = sla.cho_factor(Sd, lower=False, check_finite=True)
+        except (np.linalg.LinAlgError, ValueError):
+            return False, -math.inf, math.inf
+        R = np.triu(R)
+        piv = np.diag(R) ** 2
+        absR = np.abs(R)
+        bound = float(np.max(absR.T @ (absR @ np.ones(n))))
+        return True, float(np.min(piv)), 2.0 * _gamma(n + 1) * bound
+    Ssp = sps.csc_matrix(S, dtype=float)
+    n = Ssp.shape[0]
+    try:
+        lu = spla.splu(Ssp, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+    except RuntimeError:  # exactly singular
+        return False, -math.inf, math.inf
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return False, -math.inf, math.inf
+    d = lu.U.diagonal()
+    if not np.all(d > 0) or not np.all(np.isfinite(d)):
+        return False, float(np.min(d)) if d.size else -math.inf, math.inf
+    Lf = sps.csr_matrix(lu.L)
+    perm = lu.perm_c
+    Pc = sps.csc_matrix((np.ones(n), (np.arange(n), perm)), shape=(n, n))
+    PSP = (Pc.T @ Ssp @ Pc).tocsr()
+    LDLt = (Lf @ sps.diags(d) @ Lf.T).tocsr()
+    F = (LDLt - PSP).tocsr()
+    absL = abs(Lf)
+    k = int(np.max(np.diff(Lf.indptr))) if n else 1
+    ones = np.ones(n)
+    mag = absL @ (d * (absL.T @ ones)) + abs(PSP) @ ones
+    resid = float(np.max(abs(F) @ ones)) if F.nnz else 0.0
+    err = 2.0 * (resid * (1 + 4 * _U * n) + _gamma(k + 2) * float(np.max(mag)))
+    return True, float(np.min(d)), err
+
+
+def _rayleigh(A: Any, x: np.ndarray, row_nnz: int) -> tuple[float, float, float]:
+    """Rayleigh quotient ``rho``, its rounding bound, and the residual ``||A x - rho x||/||x||``."""
+    x = np.asarray(x, dtype=float).ravel()
+    Ax = A @ x
+    xx = float(x @ x)
+    rho = float(x @ Ax) / xx
+    absx = np.abs(x)
+    rnd = _gamma(row_nnz + x.size + 2) * float(absx @ (abs(A) @ absx)) / xx * 2.0
+    r = float(np.linalg.norm(Ax - rho * x)) / math.sqrt(xx)
+    return rho, rnd, r
+
+
+# ==================================================================== the Network
+@dataclass(frozen=True, eq=False)
+class Network:
+    """Weighted graph of M agents with pinning gains (immutable; build with the constructors).
+
+    Agents are addressed in two ways. *Indices* ``0..M-1`` are rows/columns of ``L``,
+    ``P``, ``L_M`` and are used by :attr:`edges`, :attr:`pinned`, :attr:`pinning`,
+    :attr:`degree`. *Labels* (:attr:`labels`) are the agents' identities; they survive
+    :meth:`without` and are used in messages, :meth:`without`, :meth:`cut_vertices` and
+    :meth:`critical_agents`. A freshly built network has ``labels == (0, ..., M-1)``.
+
+    Constructors: :meth:`from_edges`, :meth:`from_adjacency`, :meth:`from_networkx`,
+    :meth:`ring`, :meth:`path`, :meth:`complete`, :meth:`star`, and
+    :func:`network_from_dict` for a problem file's ``[network]`` table.
+    """
+
+    M: int
+    _i: np.ndarray = field(repr=False)
+    _j: np.ndarray = field(repr=False)
+    _w: np.ndarray = field(repr=False)
+    _p: np.ndarray = field(repr=False)
+    labels: tuple[int, ...] = ()
+    name: str = ""
+    directed: bool = False
+    _origin: Network | None = field(default=None, repr=False)
+    _removed: tuple[int, ...] = field(default=(), repr=False)
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    # ------------------------------------------------------------ constructors
+    @staticmethod
+    def _check_M(M: Any) -> int:
+        if isinstance(M, bool) or not isinstance(M, (Integral, np.integer)) or int(M) < 1:
+            raise NetworkError(f"number of agents M must be an integer >= 1, got {M!r}")
+        return int(M)
+
+    @staticmethod
+    def _pinning_vector(M: int, pinning: Any) -> np.ndarray:
+        p = np.zeros(M)
+        if pinning is None:
+            raise NetworkError("pinning is required: a dict {agent: gain} or a sequence of M gains "
+                               "(Assumption 1 needs at least one agent pinned to the leader)")
+        if isinstance(pinning, Mapping):
+            items = list(pinning.items())
+        else:
+            seq = list(np.asarray(pinning, dtype=object).ravel()) if not isinstance(pinning, list) \
+                else list(pinning)
+            if len(seq) != M:
+                raise NetworkError(f"pinning sequence has {len(seq)} gains but the network has "
+                                   f"M = {M} agents; give M gains or a dict {{agent: gain}}")
+            items = list(enumerate(seq))
+        for a, g in items:
+            i = _as_int(a, "pinning agent")
+            if not 0 <= i < M:
+                raise NetworkError(f"pinning names agent {i}, but the network has M = {M} agents "
+                                   f"(0..{M - 1})")
+            gv = _as_weight(g, f"pinning gain of agent {i}")
+            if gv < 0:
+                raise NetworkError(f"pinning gain of agent {i} is {gv!r}; pinning gains must be >= 0 "
+                                   "(P = diag(p_i) >= 0)")
+            p[i] = gv
+        return p
+
+    @staticmethod
+    def _labels(M: int, labels: Any) -> tuple[int, ...]:
+        if labels is None:
+            return tuple(range(M))
+        lab = tuple(_as_int(x, "label") for x in labels)
+        if len(lab) != M:
+            raise NetworkError(f"labels has {len(lab)} entries but the network has M = {M} agents")
+        if len(set(lab)) != M:
+            dup = sorted({x for x in lab if lab.count(x) > 1})
+            raise NetworkError(f"labels must be distinct; repeated: {dup}")
+        return lab
+
+    @classmethod
+    def _make(cls, M: int, i: np.ndarray, j: np.ndarray, w: np.ndarray, p: np.ndarray,
+              labels: tuple[int, ...], name: str, directed: bool = False,
+              origin: Network | None = None, removed: tuple[int, ...] = ()) -> Network:
+        keep = w != 0
+        i, j, w = i[keep], j[keep], w[keep]
+        order = np.lexsort((j, i))
+        return cls(M, _ro(i[order].astype(np.int64)), _ro(j[order].astype(np.int64)),
+                   _ro(w[order].astype(float)), _ro(p.astype(float)), labels, str(name), directed,
+                   origin, removed)
+
+    @classmethod
+    def from_edges(cls, M: int, edges: Iterable[Sequence[Any]], pinning: Any, *,
+                   labels: Sequence[int] | None = None, name: str = "") -> Network:
+        """Undirected network from an edge list.
+
+        Parameters
+        ----------
+        M : int
+            Number of agents (indices ``0..M-1``).
+        edges : iterable of (i, j) or (i, j, w)
+            Undirected edges; ``w`` defaults to 1. ``(i, j)`` and ``(j, i)`` are the same edge
+            (a repeat with the same weight is accepted, a different weight is an error).
+            Zero-weight edges are no edges and are dropped.
+        pinning : dict {agent: gain} or sequence of M gains
+        labels : sequence of M distinct ints, optional
+            Agent identities (default ``0..M-1``).
+        name : str
+
+        Raises
+        ------
+        NetworkError
+            Naming the edge/agent: index out of range, self-loop, negative or non-finite
+            weight, duplicate edge with different weights, negative or non-finite gain.
+        """
+        M = cls._check_M(M)
+        seen: dict[tuple[int, int], float] = {}
+        for e in edges:
+            try:
+                e = tuple(e)
+            except TypeError:
+                raise NetworkError(f"edge {e!r} must be a pair (i, j) or a triple (i, j, w)") from None
+            if len(e) not in (2, 3):
+                raise NetworkError(f"edge {e!r} must be a pair (i, j) or a triple (i, j, w)")
+            a = _as_int(e[0], f"edge {e!r}: first agent")
+            b = _as_int(e[1], f"edge {e!r}: second agent")
+            for x in (a, b):
+                if not 0 <= x < M:
+                    raise NetworkError(f"edge ({a}, {b}) names agent {x}, but the network has "
+                                       f"M = {M} agents (0..{M - 1})")
+            if a == b:
+                raise NetworkError(f"edge ({a}, {b}) is a self-loop; a communication graph has no "
+                                   "self-loops (L = D - A ignores them) — remove it")
+            w = _as_weight(e[2], f"weight of edge ({a}, {b})") if len(e) == 3 else 1.0
+            if w < 0:
+                raise NetworkError(f"edge ({a}, {b}) has negative weight {w!r}; Assumption 1 needs "
+                                   "a_ij = a_ji >= 0 (a negative weight can make L_M indefinite)")
+            key = (min(a, b), max(a, b))
+            if key in seen and seen[key] != w:
+                raise NetworkError(f"edge {key} is given twice with different weights {seen[key]!r} "
+                                   f"and {w!r} (edges are undirected: ({key[1]}, {key[0]}) is the "
+                                   "same edge)")
+            seen[key] = w
+        p = cls._pinning_vector(M, pinning)
+        ij = np.array(list(seen.keys()), dtype=np.int64).reshape(-1, 2)
+        w = np.array(list(seen.values()), dtype=float)
+        return cls._make(M, ij[:, 0], ij[:, 1], w, p, cls._labels(M, labels), name)
+
+    @classmethod
+    def from_adjacency(cls, A: Any, pinning: Any, *, labels: Sequence[int] | None = None,
+                       name: str = "", directed_ok: bool = False) -> Network:
+        """Network from a weighted adjacency matrix (dense array-like or scipy.sparse).
+
+        ``A`` must be square, finite, non-negative, with a zero diagonal and (unless
+        ``directed_ok``) exactly symmetric. With ``directed_ok=True`` an asymmetric ``A``
+        builds a *directed* network (``a_ij > 0``: agent i listens to agent j,
+        ``L = diag(A 1) - A``), useful for counterexamples; :meth:`check` then reports the
+        violation of Assumption 1.
+        """
+        if sps.issparse(A):
+            As = sps.coo_matrix(A)
+            if not np.isrealobj(As.data):
+                raise NetworkError("adjacency matrix must be real")
+            As = sps.coo_matrix(As, dtype=float)
+            As.sum_duplicates()
+        else:
+            try:
+                Ad = np.array(A, dtype=float)
+            except (TypeError, ValueError) as exc:
+                raise NetworkError(f"adjacency matrix is not a real numeric matrix: {exc}") from exc
+            if Ad.ndim != 2:
+                raise NetworkError(f"adjacency matrix must be 2-D, got shape {Ad.shape}")
+            As = sps.coo_matrix(Ad)
+        if As.shape[0] != As.shape[1]:
+            raise NetworkError(f"adjacency matrix must be square, got shape {As.shape}")
+        M = cls._check_M(As.shape[0])
+        r, c, v = As.row.astype(np.int64), As.col.astype(np.int64), As.data.astype(float)
+        nz = v != 0
+        r, c, v = r[nz], c[nz], v[nz]
+        bad = ~np.isfinite(v)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise NetworkError(f"adjacency has a non-finite entry a[{r[k]}, {c[k]}] = {float(v[k])!r}")
+        neg = v < 0
+        if neg.any():
+            k = int(np.argmax(neg))
+            raise NetworkError(f"edge ({r[k]}, {c[k]}) has negative weight a[{r[k]}, {c[k]}] = "
+                               f"{float(v[k])!r}; Assumption 1 needs a_ij = a_ji >= 0")
+        loop = r == c
+        if loop.any():
+            k = int(np.argmax(loop))
+            raise NetworkError(f"adjacency has a self-loop at agent {r[k]} (a[{r[k]}, {r[k]}] = "
+                               f"{float(v[k])!r}); the diagonal of A must be zero")
+        Acsr = sps.csr_matrix((v, (r, c)), shape=(M, M))
+        diff = (Acsr - Acsr.T).tocoo()
+        diff.eliminate_zeros()
+        p = cls._pinning_vector(M, pinning)
+        lab = cls._labels(M, labels)
+        if diff.nnz:
+            if not directed_ok:
+                k = int(np.argmax(np.abs(diff.data)))
+                a, b = int(diff.row[k]), int(diff.col[k])
+                raise NetworkError(
+                    f"adjacency is not symmetric (a directed graph): a[{a}, {b}] = {float(Acsr[a, b])!r} but "
+                    f"a[{b}, {a}] = {float(Acsr[b, a])!r}; Assumption 1 needs an undirected graph "
+                    "(pass directed_ok=True to build it anyway as a counterexample)")
+            return cls._make(M, r, c, v, p, lab, name, directed=True)
+        up = r < c
+        return cls._make(M, r[up], c[up], v[up], p, lab, name)
+
+    @classmethod
+    def from_networkx(cls, G: Any, pinning: Any, weight: str = "weight", *, name: str = "",
+                      directed_ok: bool = False) -> Network:
+        """Network from a networkx graph.
+
+        Nodes are taken in ``G.nodes`` order; if they are all integers they become the
+        labels. ``pinning`` is a dict keyed by node, or a sequence in node order. Missing
+        edge weights default to 1. Multigraphs are refused (sum parallel edges first).
+        """
+        import networkx as nx
+
+        if G.is_multigraph():
+            raise NetworkError("multigraphs are not supported: combine parallel edges into one "
+                               "weighted edge first")
+        nodes = list(G.nodes)
+        idx = {u: k for k, u in enumerate(nodes)}
+        labels = nodes if all(isinstance(u, (Integral, np.integer)) and not isinstance(u, bool)
+                              for u in nodes) else None
+        if isinstance(pinning, Mapping):
+            for u in pinning:
+                if u not in idx:
+                    raise NetworkError(f"pinning names node {u!r}, which is not in the graph")
+            pin = {idx[u]: g for u, g in pinning.items()}
+        else:
+            pin = pinning
+        A = nx.to_scipy_sparse_array(G, nodelist=nodes, weight=weight, format="coo")
+        if G.is_directed():
+            return cls.from_adjacency(A, pin, labels=labels, name=name or str(G.name or ""),
+                                      directed_ok=directed_ok)
+        return cls.from_adjacency(A, pin, labels=labels, name=name or str(G.name or ""))
+
+    # shapes --------------------------------------------------------------------
+    @classmethod
+    def ring(cls, M: int, pinning: Any, *, weight: float = 1.0, name: str = "") -> Network:
+        """Cycle ``0 - 1 - ... - (M-1) - 0`` with equal weights (M >= 3)."""
+        M = cls._check_M(M)
+        if M < 3:
+            raise NetworkError(f"a ring needs M >= 3 agents, got M = {M} (use path for M = 2)")
+        return cls.from_edges(M, [(i, (i + 1) % M, weight) for i in range(M)], pinning,
+                              name=name or f"ring{M}")
+
+    @classmethod
+    def path(cls, M: int, pinning: Any, *, weight: float = 1.0, name: str = "") -> Network:
+        """Path ``0 - 1 - ... - (M-1)`` with equal weights."""
+        M = cls._check_M(M)
+        return cls.from_edges(M, [(i, i + 1, weight) for i in range(M - 1)], pinning,
+                              name=name or f"path{M}")
+
+    @classmethod
+    def complete(cls, M: int, pinning: Any, *, weight: float = 1.0, name: str = "") -> Network:
+        """Complete graph on M agents with equal weights."""
+        M = cls._check_M(M)
+        return cls.from_edges(M, [(i, j, weight) for i in range(M) for j in range(i + 1, M)],
+                              pinning, name=name or f"complete{M}")
+
+    @classmethod
+    def star(cls, M: int, pinning: Any, *, weight: float = 1.0, name: str = "") -> Network:
+        """Star with hub 0 joined to agents ``1..M-1``."""
+        M = cls._check_M(M)
+        return cls.from_edges(M, [(0, i, weight) for i in range(1, M)], pinning,
+                              name=name or f"star{M}")
+
+    # --------------------------------------------------------------- matrices
+    @property
+    def edges(self) -> tuple[tuple[int, int, float], ...]:
+        """``(i, j, w)`` by index, ``i < j`` (undirected); for a directed network every arc
+        ``a_ij = w`` is listed."""
+        return tuple((int(a), int(b), float(c)) for a, b, c in zip(self._i, self._j, self._w))
+
+    @property
+    def pinning(self) -> np.ndarray:
+        """Pinning gains ``p_i`` by index (read-only)."""
+        return self._p
+
+    @property
+    def pinned(self) -> tuple[int, ...]:
+        """Indices of agents with ``p_i > 0``."""
+        return tuple(int(k) for k in np.flatnonzero(self._p > 0))
+
+    def _cached(self, key: str, fn):
+        if key not in self._cache:
+            self._cache[key] = fn()
+        return self._cache[key]
+
+    @property
+    def adjacency_sparse(self) -> sps.csr_matrix:
+        """Weighted adjacency ``A`` (CSR, read-only)."""
+        def build():
+            if self.directed:
+                r, c, v = self._i, self._j, self._w
+            else:
+                r = np.concatenate([self._i, self._j])
+                c = np.concatenate([self._j, self._i])
+                v = np.concatenate([self._w, self._w])
+            return _ro_sparse(sps.csr_matrix((v, (r, c)), shape=(self.M, self.M)))
+        return self._cached("A", build)
+
+    @property
+    def degree(self) -> np.ndarray:
+        """Weighted degrees ``deg_i = sum_j a_ij`` (read-only)."""
+        return self._cached("deg", lambda: _ro(np.asarray(self.adjacency_sparse.sum(axis=1)).ravel()))
+
+    @property
+    def L_sparse(self) -> sps.csr_matrix:
+        """Laplacian ``L = diag(A 1) - A`` (CSR, read-only); ``L 1 = 0``."""
+        return self._cached("L", lambda: _ro_sparse(sps.diags(self.degree) - self.adjacency_sparse))
+
+    @property
+    def P_sparse(self) -> sps.csr_matrix:
+        """Pinning matrix ``P = diag(p)`` (CSR, read-only)."""
+        return self._cached("P", lambda: _ro_sparse(sps.diags(self._p)))
+
+    @property
+    def LM_sparse(self) -> sps.csr_matrix:
+        """``L_M = L + P`` (CSR, read-only)."""
+        return self._cached("LM", lambda: _ro_sparse(
+            sps.diags(self.degree + self._p) - self.adjacency_sparse))
+
+    def _dense(self, key: str) -> np.ndarray:
+        if self.M > DENSE_MAX:
+            raise NetworkError(f"network has M = {self.M} agents (> {DENSE_MAX}); a dense {key} would "
+                               f"need {8 * self.M ** 2 / 1e9:.1f} GB — use {key}_sparse")
+        return self._cached(key + "_dense", lambda: _ro(getattr(self, key + "_sparse").toarray()))
+
+    @property
+    def L(self) -> np.ndarray:
+        """Dense Laplacian (read-only)."""
+        return self._dense("L")
+
+    @property
+    def P(self) -> np.ndarray:
+        """Dense pinning matrix (read-only)."""
+        return self._dense("P")
+
+    @property
+    def LM(self) -> np.ndarray:
+        """Dense ``L_M = L + P`` (read-only)."""
+        return self._dense("LM")
+
+    # ------------------------------------------------------------ structure
+    def to_networkx(self):
+        """networkx ``Graph`` (``DiGraph`` if directed) on the labels; node attribute
+        ``pinning``, edge attribute ``weight``."""
+        import networkx as nx
+
+        G = nx.DiGraph(name=self.name) if self.directed else nx.Graph(name=self.name)
+        for k, lab in enumerate(self.labels):
+            G.add_node(lab, pinning=float(self._p[k]))
+        for a, b, w in self.edges:
+            G.add_edge(self.labels[a], self.labels[b], weight=w)
+        return G
+
+    def _index_graph(self):
+        import networkx as nx
+
+        G = nx.DiGraph() if self.directed else nx.Graph()
+        G.add_nodes_from(range(self.M))
+        G.add_weighted_edges_from(self.edges)
+        return G
+
+    @property
+    def is_connected(self) -> bool:
+        """Whether the agents' own graph (without the leader) is connected."""
+        import networkx as nx
+
+        G = self._index_graph()
+        return nx.is_weakly_connected(G) if self.directed else nx.is_connected(G)
+
+    def components(self) -> tuple[tuple[int, ...], ...]:
+        """Connected components of the agents' graph, as sorted tuples of labels."""
+        import networkx as nx
+
+        G = self._index_graph()
+        comps = nx.weakly_connected_components(G) if self.directed else nx.connected_components(G)
+        out = [tuple(sorted(self.labels[k] for k in c)) for c in comps]
+        return tuple(sorted(out))
+
+    def unreachable(self) -> tuple[int, ...]:
+        """Labels of agents with no path to a pinned agent (for a directed network: no path
+        along ``a_ij > 0`` arcs, i.e. the leader's information never arrives)."""
+        import networkx as nx
+
+        G = self._index_graph()
+        pinned = set(self.pinned)
+        if self.directed:
+            reach = set(pinned)
+            for v in pinned:
+                reach |= nx.ancestors(G, v)
+        else:
+            reach = set()
+            for c in nx.connected_components(G):
+                if c & pinned:
+                    reach |= c
+        return tuple(sorted(self.labels[k] for k in range(self.M) if k not in reach))
+
+    def violations(self) -> tuple[str, ...]:
+        """Every violation of Assumption 1, one sentence each (empty when it holds)."""
+        out = []
+        if self.directed:
+            A = self.adjacency_sparse
+            diff = (A - A.T).tocoo()
+            diff.eliminate_zeros()
+            k = int(np.argmax(np.abs(diff.data)))
+            a, b = int(diff.row[k]), int(diff.col[k])
+            la, lb = self.labels[a], self.labels[b]
+            out.append(f"graph is directed: a[{la}, {lb}] = {float(A[a, b])!r} but a[{lb}, {la}] = "
+                       f"{float(A[b, a])!r} ({diff.nnz // 2 or 1} asymmetric pair(s)); Assumption 1 needs "
+                       "an undirected graph, and L_M is not symmetric")
+        if not np.any(self._p > 0):
+            out.append("no agent is pinned (every pinning gain is 0): the leader reaches no agent and "
+                       "L_M = L is singular (L 1 = 0)")
+        else:
+            bad = self.unreachable()
+            if bad:
+                out.append(f"graph is not connected: agents {_fmt_set(bad)} cannot reach a pinned agent "
+                           "(their component has no path to the leader, so L_M is singular)")
+        return tuple(out)
+
+    def check(self) -> Network:
+        """Return ``self`` if Assumption 1 holds, else raise :class:`AssumptionError`.
+
+        Assumption 1 (paper): undirected graph, connected once the leader node is added
+        (joined to the pinned agents), i.e. every agent has a path to a pinned agent; this is
+        equivalent to ``L_M = L_M^T > 0`` (module docstring). The message names the agents
+        (by label) that break it.
+        """
+        v = self.violations()
+        if v:
+            raise AssumptionError("Assumption 1 violated: " + "; ".join(v))
+        return self
+
+    def is_valid(self) -> bool:
+        """``True`` iff Assumption 1 holds."""
+        return not self.violations()
+
+    def index_of(self, label: int) -> int:
+        """Index of the agent with this label."""
+        try:
+            return self.labels.index(int(label))
+        except ValueError:
+            raise NetworkError(f"no agent with label {label!r}; labels are {list(self.labels)}") from None
+
+    # ------------------------------------------------------ removal and repair
+    def without(self, agents: int | Iterable[int]) -> Network:
+        """A new network with the agents (by label) removed, their edges dropped, re-indexed.
+
+        The labels of the remaining agents are kept, and the result remembers the original
+        network so that :meth:`repair` can use hop distances in it.
+        """
+        drop = {agents} if isinstance(agents, (Integral, np.integer)) else set(agents)
+        gone = {self.index_of(a) for a in drop}
+        keep = [k for k in range(self.M) if k not in gone]
+        if not keep:
+            raise NetworkError(f"removing agents {_fmt_set(drop)} leaves no agent")
+        new = {old: n for n, old in enumerate(keep)}
+        sel = np.array([a in new and b in new for a, b in zip(self._i, self._j)], dtype=bool)
+        i = np.array([new[a] for a in self._i[sel]], dtype=np.int64)
+        j = np.array([new[b] for b in self._j[sel]], dtype=np.int64)
+        origin = self._origin or self
+        removed = self._removed + tuple(sorted(self.labels[k] for k in gone))
+        return Network._make(len(keep), i, j, self._w[sel], self._p[keep],
+                             tuple(self.labels[k] for k in keep), self.name, self.directed,
+                             origin, removed)
+
+    def repair(self, strategy: str = "pin") -> tuple[Network, list[str]]:
+        """Restore Assumption 1 after agents were removed; returns ``(network, actions)``.
+
+        ``strategy="pin"``: every component that has no pinned agent gets one — its agent
+        closest (fewest hops in the original network, if known) to a lost pinned agent, with
+        that agent's gain; if no pinned agent was lost (a cut vertex was removed), the agent
+        closest to a surviving pinned agent, with that agent's gain; without history, the
+        lowest label with the largest gain present (1.0 if none).
+
+        ``strategy="connect"``: every unpinned component is joined by one unit-weight edge
+        to a pinned component, between the pair of agents closest in the original network
+        (lowest labels without history). If no agent is pinned at all, edges cannot help and
+        one agent is re-pinned as in ``"pin"`` (logged).
+
+        Directed networks cannot be repaired (NetworkError). Each action is logged as a
+        sentence naming labels and gains.
+        """
+        if strategy not in ("pin", "connect"):
+            raise ArgumentError(f"repair strategy must be 'pin' or 'connect', got {strategy!r}")
+        if self.directed:
+            raise NetworkError("a directed network cannot be repaired into an undirected one; "
+                               "rebuild it with symmetric weights")
+        if self.is_valid():
+            return self, []
+        import networkx as nx
+
+        actions: list[str] = []
+        p = np.array(self._p, dtype=float)
+        edges = list(self.edges)
+        origin = self._origin
+        OG = origin.to_networkx() if origin is not None else None
+        lost_pinned = [] if origin is None else [
+            lab for lab in self._removed if origin._p[origin.index_of(lab)] > 0]
+
+        def hops_from(sources: list[int]) -> dict[int, int]:
+            if OG is None or not sources:
+                return {}
+            return dict(nx.multi_source_dijkstra_path_length(OG, set(sources), weight=None))
+
+        def comps_now():
+            G = nx.Graph()
+            G.add_nodes_from(range(self.M))
+            G.add_edges_from((a, b) for a, b, _ in edges)
+            return [sorted(c, key=lambda k: self.labels[k]) for c in nx.connected_components(G)]
+
+        def origin_gain(lab: int) -> float:
+            return float(origin._p[origin.index_of(lab)]) if origin is not None else 1.0
+
+        def pin_component(comp: list[int]) -> None:
+            if lost_pinned:
+                srcs = lost_pinned
+            elif origin is not None:
+                srcs = [origin.labels[k] for k in origin.pinned]
+            else:
+                srcs = []
+            dist = hops_from(srcs)
+            if dist:
+                best = min(comp, key=lambda k: (dist.get(self.labels[k], math.inf), self.labels[k]))
+                lab = self.labels[best]
+                d = dist.get(lab, math.inf)
+                # nearest source to this agent
+                src = min(srcs, key=lambda s: (_hop(OG, s, lab), s))
+                gain = origin_gain(src)
+                why = (f"{d} hop(s) from {'lost ' if lost_pinned else ''}pinned agent {src} in the "
+                       "original network" if math.isfinite(d) else "no path in the original network")
+            else:
+                best = comp[0]
+                lab = self.labels[best]
+                gain = float(np.max(p)) if np.any(p > 0) else 1.0
+                why = "lowest label; no removal history"
+                src = None
+            p[best] = gain
+            actions.append(f"pinned agent {lab} with gain {gain:g} (component "
+                           f"{_fmt_set(self.labels[k] for k in comp)} had no pinned agent; {why}"
+                           + (f"; gain of agent {src}" if src is not None else "") + ")")
+
+        comps = comps_now()
+        unpinned = [c for c in comps if not np.any(p[c] > 0)]
+        if strategy == "pin" or len(unpinned) == len(comps):
+            if strategy == "connect":
+                actions.append("no agent is pinned: edges alone cannot restore Assumption 1, so one "
+                               "component is re-pinned first")
+                pin_component(unpinned[0])
+                unpinned = unpinned[1:]
+            if strategy == "pin":
+                for c in unpinned:
+                    pin_component(c)
+                unpinned = []
+        pinned_agents = [k for cc in comps if np.any(p[cc] > 0) for k in cc]
+        for c in unpinned:
+            if OG is not None:
+                best = None
+                for a in c:
+                    da = dict(nx.single_source_shortest_path_length(OG, self.labels[a]))
+                    for b in pinned_agents:
+                        d = da.get(self.labels[b], math.inf)
+                        key = (d, self.labels[a], self.labels[b])
+                        if best is None or key < best[0]:
+                            best = (key, a, b)
+                (d, _, _), a, b = best
+                why = f"{d} hop(s) apart in the original network" if math.isfinite(d) else \
+                    "not joined in the original network; lowest labels"
+            else:
+                a, b = c[0], min(pinned_agents, key=lambda k: self.labels[k])
+                why = "lowest labels; no removal history"
+            edges.append((min(a, b), max(a, b), 1.0))
+            actions.append(f"added edge ({self.labels[a]}, {self.labels[b]}) with weight 1 joining "
+                           f"unpinned component {_fmt_set(self.labels[k] for k in c)} to a pinned one "
+                           f"({why})")
+        ij = np.array([(a, b) for a, b, _ in edges], dtype=np.int64).reshape(-1, 2)
+        w = np.array([x for _, _, x in edges], dtype=float)
+        out = Network._make(self.M, ij[:, 0], ij[:, 1], w, p, self.labels, self.name, False,
+                            self._origin, self._removed)
+        out.check()
+        return out, actions
+
+    def cut_vertices(self) -> tuple[int, ...]:
+        """Articulation points of the agents' graph (networkx), by label."""
+        import networkx as nx
+
+        if self.directed:
+            raise NetworkError("cut vertices are defined here for undirected networks only")
+        return tuple(sorted(self.labels[k] for k in nx.articulation_points(self._index_graph())))
+
+    def critical_agents(self) -> tuple[int, ...]:
+        """Labels of the agents whose removal alone breaks Assumption 1.
+
+        These are the articulation points of the graph augmented with the leader node
+        (joined to every pinned agent): cut vertices separating some agents from every
+        pinned agent, and the only pinned agent (of a component). A cut vertex with a
+        pinned agent on each side is *not* critical. Raises AssumptionError if the network
+        already violates Assumption 1.
+        """
+        import networkx as nx
+
+        self.check()
+        G = self._index_graph()
+        leader = self.M
+        G.add_edges_from((leader, k) for k in self.pinned)
+        crit = {k for k in nx.articulation_points(G) if k != leader}
+        if self.M == 1:
+            crit.add(0)
+        return tuple(sorted(self.labels[k] for k in crit))
+
+    # --------------------------------------------------------------- spectrum
+    def _require_symmetric(self, what: str) -> None:
+        if self.directed:
+            raise NetworkError(f"{what} needs a symmetric L_M; this network is directed")
+
+    def eigenvalues(self) -> np.ndarray:
+        """All eigenvalues of ``L_M`` in ascending order (dense ``eigh``; M <= 5000)."""
+        self._require_symmetric("eigenvalues()")
+        if self.M > DENSE_EIG_MAX:
+            raise NetworkError(f"eigenvalues() is dense and limited to M <= {DENSE_EIG_MAX} agents "
+                               f"(M = {self.M}); use lambda_max()/lambda_min() or scipy eigsh on "
+                               "LM_sparse")
+        return self._cached("eig", lambda: _ro(np.linalg.eigvalsh(self.LM)))
+
+    def eig(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lambda, V)`` with ``L_M = V diag(lambda) V^T`` (dense, M <= 5000, read-only)."""
+        self._require_symmetric("eig()")
+        if self.M > DENSE_EIG_MAX:
+            raise NetworkError(f"eig() is dense and limited to M <= {DENSE_EIG_MAX} agents")
+
+        def build():
+            lam, V = np.linalg.eigh(self.LM)
+            return _ro(lam), _ro(V)
+        return self._cached("eigh", build)
+
+    def gershgorin_max(self) -> float:
+        """``max_i (2 deg_i + p_i)``, an upper bound of ``lambda_max(L_M)`` (Gershgorin)."""
+        return float(np.max(2 * self.degree + self._p))
+
+    def lambda_max(self, method: str = "auto") -> EigBound:
+        """Certified bracket of the largest eigenvalue of ``L_M``.
+
+        Lower side: the Rayleigh quotient of the computed eigenvector (minus its rounding
+        bound) — every Rayleigh quotient is ``<= lambda_max``. Upper side: a floating-point
+        Cholesky (dense) or symmetric LDL^T (sparse, SuperLU) of ``sigma I - L_M`` with
+        ``sigma`` slightly above the estimate, with a rounding-error bound ``err``
+        (:func:`_psd_lower_bound`), proves ``lambda_max <= sigma + err``. If the factorization
+        fails, the Gershgorin bound ``max_i (2 deg_i + p_i)`` is used and the method says so.
+        The Ritz residual ``r = ||L_M x - rho x||`` is reported (an eigenvalue lies in
+        ``[rho - r, rho + r]``).
+
+        Parameters
+        ----------
+        method : {"auto", "dense", "sparse"}
+            ``"auto"``: dense up to M = 1000, then sparse (eigsh + SuperLU, memory linear in
+            M for sparse graphs up to the fill of the factorization).
+        """
+        return self._cached(f"lmax:{method}", lambda: self._extreme(True, method))
+
+    def lambda_min(self, method: str = "auto") -> EigBound:
+        """Certified bracket of the smallest eigenvalue of ``L_M`` (see :meth:`lambda_max`).
+
+        Upper side: a Rayleigh quotient. Lower side: a Cholesky / LDL^T of
+        ``L_M - sigma I`` with ``sigma`` slightly below the estimate proves
+        ``lambda_min >= sigma - err``. ``lo > 0`` proves ``L_M > 0``.
+        """
+        return self._cached(f"lmin:{method}", lambda: self._extreme(False, method))
+
+    def _extreme(self, top: bool, method: str) -> EigBound:
+        self._require_symmetric("lambda_max()/lambda_min()")
+        if method not in ("auto", "dense", "sparse"):
+            raise ArgumentError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
+        dense = method == "dense" or (method == "auto" and self.M <= DENSE_BOUND_MAX)
+        A = self.LM_sparse
+        n = self.M
+        row_nnz = int(np.max(np.diff(A.indptr))) if n else 1
+        scale = float(np.max(abs(A) @ np.ones(n)))  # ||L_M||_inf >= ||L_M||_2
+        if dense or n <= 2:
+            Ad = A.toarray()
+            lam, V = np.linalg.eigh(Ad)
+            x = V[:, -1] if top else V[:, 0]
+            kind = "cholesky"
+        else:
+            Ad = None
+            kind = "ldl"
+            if top:
+                _, X = spla.eigsh(A, k=1, which="LA", tol=1e-14, ncv=min(n, 40))
+            else:
+                try:
+                    _, X = spla.eigsh(A, k=1, sigma=-1e-3 * scale, which="LM", tol=1e-14)
+                except (RuntimeError, spla.ArpackNoConvergence):
+                    _, X = spla.eigsh(A, k=1, which="SA", tol=1e-12, maxiter=20 * n)
+            x = X[:, 0]
+        rho, rnd, r = _rayleigh(A, x, row_nnz)
+        eye = sps.identity(n, format="csr")
+        tau = max(1e-10 * max(abs(rho), scale * 1e-6), 4 * r, 64 * n * _EPS * scale)
+        detail_r = f"Ritz residual {r:.2e}"
+        for _ in range(4):
+            sigma = rho + tau if top else rho - tau
+            S = (sigma * eye - A) if top else (A - sigma * eye)
+            ok, piv, err = _psd_lower_bound(S.toarray() if Ad is not None else S, Ad is not None)
+            if ok and err < tau:
+                if top:
+                    return EigBound(rho, rho - rnd, sigma + err, f"rayleigh+{kind}",
+                                    f"lo: Rayleigh quotient (rounding {rnd:.1e}); hi: {kind} of "
+                                    f"sigma I - L_M with sigma = {sigma:.12g}, min pivot {piv:.3g}, "
+                                    f"rounding bound {err:.1e}; {detail_r}")
+                return EigBound(rho, sigma - err, rho + rnd, f"rayleigh+{kind}",
+                                f"hi: Rayleigh quotient (rounding {rnd:.1e}); lo: {kind} of "
+                                f"L_M - sigma I with sigma = {sigma:.12g}, min pivot {piv:.3g}, "
+                                f"rounding bound {err:.1e}; {detail_r}")
+            tau *= 1e3
+        if top:
+            g = self.gershgorin_max()
+            return EigBound(rho, rho - rnd, max(g, rho), "rayleigh+gershgorin",
+                            f"factorization could not certify; hi from Gershgorin max_i(2 deg_i + p_i); "
+                            f"{detail_r}")
+        return EigBound(rho, 0.0, rho + rnd, "rayleigh+structural",
+                        "factorization could not certify; lo = 0 because L_M is a sum of PSD terms "
+                        f"(non-negative weights and gains); {detail_r}")
+
+    def cholesky(self) -> tuple[bool, float]:
+        """Plain Cholesky (dense, M <= 1000) or symmetric LDL^T (sparse) of ``L_M``:
+        ``(success, smallest pivot)``."""
+        self._require_symmetric("cholesky()")
+        dense = self.M <= DENSE_BOUND_MAX
+        ok, piv, _ = _psd_lower_bound(self.LM_sparse.toarray() if dense else self.LM_sparse, dense)
+        return ok, piv
+
+    # ------------------------------------------------------------- rendering
+    def to_dict(self) -> dict:
+        """JSON/TOML-ready description (``network_from_dict(net.to_dict())`` rebuilds it)."""
+        d: dict[str, Any] = {"agents": self.M,
+                             "edges": [[a, b, w] for a, b, w in self.edges],
+                             "pinning": {str(k): float(self._p[k]) for k in self.pinned}}
+        if self.name:
+            d["name"] = self.name
+        if self.labels != tuple(range(self.M)):
+            d["labels"] = list(self.labels)
+        if self.directed:
+            d["directed"] = True
+        return d
+
+    def explain(self) -> str:
+        lines = [repr(self)]
+        for v in self.violations():
+            lines.append(f"  - {v}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        label = f" {self.name!r}" if self.name else ""
+        kind = "directed " if self.directed else ""
+        status = "holds" if self.is_valid() else "VIOLATED"
+        pinned = [self.labels[k] for k in self.pinned]
+        return (f"<Network{label}: M={self.M} agents, {len(self._w)} {kind}edges, pinned {pinned}, "
+                f"Assumption 1 {status}>")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Network):
+            return NotImplemented
+        return (self.M == other.M and self.labels == other.labels and self.directed == other.directed
+                and self.edges == other.edges and np.array_equal(self._p, other._p))
+
+    def __hash__(self) -> int:
+        return hash((self.M, self.labels, self.directed, self.edges, tuple(self._p.tolist())))
+
+
+def _hop(G, a: int, b: int) -> float:
+    import networkx as nx
+
+    try:
+        return float(nx.shortest_path_length(G, a, b))
+    except (nx.NetworkXNoPath, nx.NodeNotFound):
+        return math.inf
+
+
+# ================================================================ problem files
+_NETWORK_KEYS = ("agents", "edges", "pinning", "name", "labels", "shape", "weight", "directed")
+_SHAPES = ("ring", "path", "complete", "star")
+
+
+def network_from_dict(d: Mapping[str, Any], *, file: str | None = None) -> Network:
+    """Build a :class:`Network` from a problem file's ``[network]`` table.
+
+    Keys: ``agents`` (int, required), ``edges`` (list of ``[i, j]`` or ``[i, j, w]``) or
+    ``shape`` (``"ring"``, ``"path"``, ``"complete"``, ``"star"``, with optional ``weight``),
+    ``pinning`` (table ``{"0" = 1.0}`` or list of ``[agent, gain]``), optional ``name``,
+    ``labels`` (list of ints), ``directed`` (bool, counterexamples only).
+
+    Raises
+    ------
+    ProblemError
+        With ``section="network"`` and the offending ``key``, for unknown keys and bad values.
+    """
+    def err(msg: str, key: str | None) -> ProblemError:
+        return ProblemError(msg, file=file, section="network", key=key)
+
+    if not isinstance(d, Mapping):
+        raise err(f"[network] must be a table, got {type(d).__name__}", None)
+    for k in d:
+        if k not in _NETWORK_KEYS:
+            raise err(f"unknown key {k!r}; accepted keys: {', '.join(_NETWORK_KEYS)}", str(k))
+    if "agents" not in d:
+        raise err("missing required key 'agents' (number of agents)", "agents")
+    M = d["agents"]
+    if isinstance(M, bool) or not isinstance(M, Integral) or M < 1:
+        raise err(f"agents must be an integer >= 1, got {M!r}", "agents")
+    name = d.get("name", "")
+    if not isinstance(name, str):
+        raise err(f"name must be a string, got {name!r}", "name")
+    if "pinning" not in d:
+        raise err("missing required key 'pinning' (table {\"0\" = 1.0} or list of [agent, gain])",
+                  "pinning")
+    raw = d["pinning"]
+    pin: dict[int, Any] = {}
+    if isinstance(raw, Mapping):
+        for a, g in raw.items():
+            try:
+                ai = int(a) if isinstance(a, str) and a.strip().lstrip("-").isdigit() else _as_int(a, "x")
+            except NetworkError:
+                raise err(f"pinning key {a!r} is not an agent index", "pinning") from None
+            pin[ai] = g
+    elif isinstance(raw, (list, tuple)):
+        for k, item in enumerate(raw):
+            if not isinstance(item, (list, tuple)) or len(item) != 2:
+                raise err(f"pinning[{k}] = {item!r} must be [agent, gain]", "pinning")
+            pin[item[0]] = item[1]
+    else:
+        raise err(f"pinning must be a table or a list of [agent, gain], got {raw!r}", "pinning")
+    labels = d.get("labels")
+    if labels is not None and not isinstance(labels, (list, tuple)):
+        raise err(f"labels must be a list of integers, got {labels!r}", "labels")
+    directed = d.get("directed", False)
+    if not isinstance(directed, bool):
+        raise err(f"directed must be true or false, got {directed!r}", "directed")
+    if "shape" in d and "edges" in d:
+        raise err("give either 'edges' or 'shape', not both", "shape")
+    try:
+        if "shape" in d:
+            shape = d["shape"]
+            if shape not in _SHAPES:
+                raise err(f"shape must be one of {', '.join(_SHAPES)}, got {shape!r}", "shape")
+            weight = d.get("weight", 1.0)
+            if isinstance(weight, bool) or not isinstance(weight, Real):
+                raise err(f"weight must be a number, got {weight!r}", "weight")
+            net = getattr(Network, shape)(M, pin, weight=float(weight), name=name)
+            if labels is not None:
+                net = Network.from_edges(M, net.edges, pin, labels=labels, name=net.name)
+            return net
+        if "weight" in d:
+            raise err("'weight' applies to 'shape' only; give weights as [i, j, w] in edges", "weight")
+        edges = d.get("edges", [])
+        if not isinstance(edges, (list, tuple)):
+            raise err(f"edges must be a list of [i, j] or [i, j, w], got {edges!r}", "edges")
+        for k, e in enumerate(edges):
+            if not isinstance(e, (list, tuple)) or len(e) not in (2, 3):
+                raise err(f"edges[{k}] = {e!r} must be [i, j] or [i, j, w]", "edges")
+    except ProblemError:
+        raise
+    except NetworkError as exc:
+        raise err(str(exc), "shape") from exc
+    if directed:
+        A = np.zeros((M, M))
+        try:
+            for e in edges:
+                A[_as_int(e[0], "edge agent"), _as_int(e[1], "edge agent")] = e[2] if len(e) == 3 else 1.0
+            return Network.from_adjacency(A, pin, labels=labels, name=name, directed_ok=True)
+        except (NetworkError, IndexError) as exc:
+            raise err(str(exc), "edges") from exc
+    try:
+        Network._pinning_vector(M, pin)
+    except NetworkError as exc:
+        raise err(str(exc), "pinning") from exc
+    try:
+        Network._labels(M, labels)
+    except NetworkError as exc:
+        raise err(str(exc), "labels") from exc
+    try:
+        return Network.from_edges(M, [tuple(e) for e in edges], pin, labels=labels, name=name)
+    except NetworkError as exc:
+        raise err(str(exc), "edges") from exc
+
+
+# ============================================================ networked systems
+@dataclass(frozen=True, eq=False)
+class NetworkedSystem:
+    """The homogeneous networked system ``L_M (x) G(s)`` (paper, Lemma 1).
+
+    Attributes
+    ----------
+    G : LTISystem
+        The agent (or controller) model, square m x m.
+    net : Network
+
+    :func:`nisynth.certify` recognises this object and certifies it through Lemma 1
+    (:mod:`nisynth.certify.networked`); :meth:`system` builds the dense realization.
+    """
+
+    G: LTISystem
+    net: Network
+
+    @property
+    def M(self) -> int:
+        return self.net.M
+
+    @property
+    def n(self) -> int:
+        """States of the networked realization (``M n_G``)."""
+        return self.net.M * self.G.n
+
+    def system(self, max_states: int = 5000) -> LTISystem:
+        """Dense realization ``(I_M (x) A, I_M (x) B, L_M (x) C, L_M (x) D)`` of ``L_M (x) G``.
+
+        It realizes ``L_M (x) G`` because ``(L_M (x) C)(sI - I (x) A)^{-1}(I (x) B) =
+        (L_M (x) C)(I (x) (sI - A)^{-1})(I (x) B) = L_M (x) C(sI - A)^{-1}B`` (mixed-product
+        rule). It is minimal when (A, B, C) is minimal and ``L_M`` is nonsingular:
+        controllability of the block-diagonal pair is that of (A, B), and
+        ``L_M (x) C = (L_M (x) I)(I (x) C)`` with ``L_M (x) I`` invertible keeps observability.
+        For singular ``L_M`` the realization has unobservable copies of G's modes.
+        """
+        if self.n > max_states:
+            raise NetworkError(f"the dense realization would have {self.n} states (> max_states = "
+                               f"{max_states}); use the structured certificate or raise max_states")
+        LM = self.net.LM
+        I = np.eye(self.M)
+        G = self.G
+        name = f"L_M (x) {G.name}" if G.name else "L_M (x) G"
+        return as_system((np.kron(I, G.A), np.kron(I, G.B), np.kron(LM, G.C), np.kron(LM, G.D)),
+                         name=name)
+
+    def __call__(self, s: complex) -> np.ndarray:
+        """``L_M (x) G(s)`` at one point (dense)."""
+        return np.kron(self.net.LM, self.G(complex(s)))
+
+    def _certify(self, prop: str, method: str = "auto", structured: bool = True,
+                 **options: Any):
+        from .certify.networked import certify_networked
+
+        return certify_networked(self, prop, method=method, structured=structured, **options)
+
+    def __repr__(self) -> str:
+        return f"<NetworkedSystem: L_M (x) G, M={self.M} agents, G {self.G.p}x{self.G.m} of order {self.G.n}>"
+
+
+def networked(G: Any, net: Network) -> NetworkedSystem:
+    """Compose a homogeneous square model ``G`` with a :class:`Network` into ``L_M (x) G``."""
+    if not isinstance(net, Network):
+        raise ArgumentError(f"networked() needs a Network as second argument, got {type(net).__name__}")
+    return NetworkedSystem(as_system(G, square=True), net)

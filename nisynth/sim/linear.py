@@ -1,0 +1,606 @@
+"""Exact simulation of the networked LTI closed loop between events.
+
+Between two events the robots (single integrators or ``1/s + delta_i``) and the per-agent
+controllers form one LTI system ``ds/dt = A s + B_v dr/dt`` with a piecewise-constant target
+velocity ``dr/dt`` (design.md section 3). Its solution at the output times is computed with
+matrix exponentials of the closed loop — no Runge-Kutta:
+
+* ``modal`` (identical agents, SISO C, all gains ``k_i > 0``): ``K L_M`` is similar to the
+  symmetric ``S = K^{1/2} L_M K^{1/2} = U diag(g) U^T``, so in the coordinates
+  ``Z = U^T K^{-1/2} X`` the loop splits into M independent modes
+  ``dz_j/dt = (A_0 + g_j E) z_j + c_j b_v dr/dt`` per axis (ni-theory 6(a), 6(d)). Each mode is
+  advanced with ``expm`` of its small augmented matrix (batched), the output times are
+  reached by powers of the one-step map in blocks of ``sqrt(T)`` steps, and one matrix
+  product maps the modal outputs back (``X = K^{1/2} U Z``). Memory O(M^2 + T M); used for
+  M <= ``MODAL_MAX``.
+* ``chebyshev`` (identical agents, SISO C, common gain, larger teams): the one-step map is
+  ``F(L_M)`` with ``F(lam) = expm(h (A_0 + k lam E))``, expanded in Chebyshev polynomials of
+  L_M over a Gershgorin interval containing its spectrum and applied with sparse products
+  (the truncated expansion is checked against ``expm`` to ``CHEB_TOL``; for the reference
+  controller at h = 0.01 s it has degree 2). Memory linear in M.
+* ``general`` (anything else: frozen agents, heterogeneous uncertainty, MIMO C): the sparse
+  closed loop ``A = blkdiag(A_i) + blkdiag(Bw_i)(L_M (x) I_2) blkdiag(Ce_i)`` augmented with
+  the constant target velocity; advanced by a dense ``expm`` for small systems and by
+  ``scipy.sparse.linalg.expm_multiply`` (Al-Mohy and Higham, accurate to unit roundoff)
+  otherwise. Memory linear in M for sparse graphs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
+
+from ..errors import ModelError
+from .agents import Blocks, agent_blocks, controller_matrices
+from .events import ACTIVE, FROZEN, Config
+
+__all__ = ["SimState", "ClosedLoop", "assemble", "lti_segment", "spectral_abscissa", "DENSE_MAX"]
+
+#: largest augmented state dimension advanced with a dense transition matrix
+DENSE_MAX = 600
+#: largest closed-loop dimension whose spectrum is computed densely
+DENSE_EIG_MAX = 3000
+#: largest team advanced by the modal path (dense M x M eigenvectors, one dense product
+#: mapping the modal outputs back); larger identical teams with a common gain use the
+#: Chebyshev path, everything else the sparse path (memory linear in M for both)
+MODAL_MAX = 200
+#: relative accuracy demanded of the Chebyshev expansion of the one-step transition map
+CHEB_TOL = 1e-13
+
+
+@dataclass
+class SimState:
+    """Physical state of the team (internal): integrator positions ``p`` (M x 2), uncertainty
+    states per agent, controller states ``xc`` (M x n_c2), unicycle poses (M x 3) or None."""
+
+    p: np.ndarray
+    xd: list
+    xc: np.ndarray
+    pose: np.ndarray | None = None
+
+    def outputs(self, deltas: tuple, ud: np.ndarray | None = None) -> np.ndarray:
+        """Robot outputs ``y = p + C_d x_d (+ D_d u)``."""
+        y = self.p.copy()
+        for i, d in enumerate(deltas):
+            if d is not None and d.n:
+                nd = d.n
+                y[i, 0] += float(d.C[0] @ self.xd[i][:nd])
+                y[i, 1] += float(d.C[0] @ self.xd[i][nd:])
+                if ud is not None:
+                    y[i] += float(d.D[0, 0]) * ud[i]
+        return y
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """Continuous-time closed loop of one configuration.
+
+    Attributes
+    ----------
+    A : scipy.sparse.csr_matrix
+        State matrix (N x N) in error coordinates.
+    Bv : (N, 2) array
+        Input matrix of the target velocity ``dr/dt``.
+    Ce, Cu : scipy.sparse.csr_matrix
+        Maps from the state to the stacked errors ``e`` (2 M_n) and inputs ``u`` (2 M_n).
+    members : tuple of int
+        Global agent index of each network node.
+    offsets : (M_n + 1,) int array
+        Start of each member's state block (``offsets[-1] = N``).
+    blocks : tuple of Blocks
+    """
+
+    A: Any
+    Bv: np.ndarray
+    Ce: Any
+    Cu: Any
+    members: tuple
+    offsets: np.ndarray
+    blocks: tuple
+
+    @property
+    def N(self) -> int:
+        return self.A.shape[0]
+
+
+def _member_blocks(cfg: Config, scn: Any, axes: int = 2, first_only: bool = False) -> list[Blocks]:
+    Cm = controller_matrices(scn.controller, axes)
+    deltas = scn.deltas or (None,) * scn.M
+    mem = cfg.members[:1] if first_only else cfg.members
+    return [agent_blocks(deltas[g], Cm, float(cfg.k[g]), scn.sign, cfg.status[g] == FROZEN, axes)
+            for g in mem]
+
+
+def assemble(cfg: Config, scn: Any) -> ClosedLoop:
+    """Sparse closed loop ``A = blkdiag(A_i) + blkdiag(Bw_i)(L_M (x) I_2) blkdiag(Ce_i)`` of the
+    configuration (module docstring of :mod:`nisynth.sim.agents`)."""
+    blocks = _member_blocks(cfg, scn)
+    sizes = np.array([b.n for b in blocks])
+    offs = np.concatenate([[0], np.cumsum(sizes)])
+    LM = sps.csr_matrix(cfg.net.LM_sparse)
+    L2 = sps.kron(LM, sps.eye(2), format="csr")
+    Abd = sps.block_diag([b.A for b in blocks], format="csr")
+    Bw = sps.block_diag([b.Bw for b in blocks], format="csr")
+    Ce = sps.block_diag([b.Ce for b in blocks], format="csr")
+    Cu = sps.block_diag([b.Cu for b in blocks], format="csr")
+    Du = sps.block_diag([b.Du for b in blocks], format="csr")
+    A = (Abd + Bw @ L2 @ Ce).tocsr()
+    Cu_full = (Cu + Du @ L2 @ Ce).tocsr()
+    Bv = np.vstack([b.bv for b in blocks])
+    return ClosedLoop(A, Bv, Ce, Cu_full, tuple(cfg.members), offs, tuple(blocks))
+
+
+def _homogeneous(cfg: Config, scn: Any) -> bool:
+    if not scn.controller.is_siso:
+        return False
+    mem = cfg.members
+    if any(cfg.status[g] != ACTIVE for g in mem) or np.any(cfg.k[mem] <= 0):
+        return False
+    if scn.deltas:
+        d0 = scn.deltas[mem[0]]
+        for g in mem[1:]:
+            d = scn.deltas[g]
+            if d is d0:
+                continue
+            if (d is None) != (d0 is None):
+                return False
+            if d is not None and not all(np.array_equal(getattr(d, x), getattr(d0, x)) for x in "ABCD"):
+                return False
+    return True
+
+
+def spectral_abscissa(cfg: Config, scn: Any) -> tuple[float, str]:
+    """Largest real part of the closed-loop eigenvalues of the configuration, and how it was
+    obtained (per-mode for identical agents, dense or sparse eigenvalues otherwise)."""
+    if _homogeneous(cfg, scn) and len(cfg.members) <= DENSE_EIG_MAX:
+        if len(cfg.members) <= MODAL_MAX:
+            g = _modes(cfg)[0]
+        else:
+            kk = np.sqrt(cfg.k[cfg.members])
+            g = np.linalg.eigvalsh(kk[:, None] * cfg.net.LM_sparse.toarray() * kk[None, :])
+        b1 = _member_blocks(cfg, scn, axes=1, first_only=True)[0]
+        kref = float(cfg.k[cfg.members[0]])
+        E = np.outer(b1.Bw[:, 0], b1.Ce[0]) / kref
+        mats = b1.A[None] + g[:, None, None] * E[None]
+        ev = np.linalg.eigvals(mats)
+        return float(ev.real.max()), "per-mode eigenvalues of A_0 + g_j E (g_j = eig(K L_M))"
+    if _homogeneous(cfg, scn) and np.all(cfg.k[cfg.members] == cfg.k[cfg.members[0]]):
+        # large identical team, common gain: modes g = k lambda over [k lambda_min, k lambda_max]
+        kk = float(cfg.k[cfg.members[0]])
+        lo, hi = cfg.net.lambda_min().lo, cfg.net.lambda_max().hi
+        g = kk * np.concatenate([[lo, hi], np.linspace(lo, hi, 2000)])
+        b1 = _member_blocks(cfg, scn, axes=1, first_only=True)[0]
+        E = np.outer(b1.Bw[:, 0], b1.Ce[0]) / kk
+        ev = np.linalg.eigvals(b1.A[None] + g[:, None, None] * E[None])
+        return float(ev.real.max()), ("per-mode eigenvalues over the certified interval of k eig(L_M) "
+                                      "(its ends and a 2000-point grid)")
+    cl = assemble(cfg, scn)
+    if cl.N <= DENSE_EIG_MAX:
+        return float(np.linalg.eigvals(cl.A.toarray()).real.max()), "dense eigenvalues of the closed loop"
+    try:
+        vals = spla.eigs(cl.A, k=6, which="LR", return_eigenvectors=False, tol=1e-10, maxiter=20000)
+        return float(vals.real.max()), "sparse ARPACK estimate (which='LR') of the closed loop"
+    except (spla.ArpackNoConvergence, RuntimeError):
+        return float("nan"), "not computed (ARPACK did not converge)"
+
+
+def _modes(cfg: Config) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``g, V, Vinv`` with ``K L_M = V diag(g) Vinv`` via ``S = K^{1/2} L_M K^{1/2}``."""
+    key = ("modes", tuple(cfg.members), tuple(cfg.k[cfg.members]))
+    cache = getattr(cfg.net, "_cache", None)
+    if isinstance(cache, dict) and key in cache:
+        return cache[key]
+    kk = np.sqrt(cfg.k[cfg.members])
+    LM = np.asarray(cfg.net.LM_sparse.toarray())
+    S = kk[:, None] * LM * kk[None, :]
+    g, U = np.linalg.eigh(S)
+    V = kk[:, None] * U
+    Vinv = U.T / kk[None, :]
+    out = (g, V, Vinv)
+    if isinstance(cache, dict):
+        cache[key] = out
+    return out
+
+
+def _split_state(st: SimState, g: int, blk: Blocks, axis: int | None) -> np.ndarray:
+    """Per-agent state vector (error coordinates are filled in by the caller)."""
+    nd = blk.n_delta
+    xd = st.xd[g] if st.xd and st.xd[g] is not None else np.zeros(0)
+    xc = st.xc[g]
+    if axis is None:
+        return np.concatenate([np.zeros(2), xd, xc])
+    ncs = xc.size // 2
+    return np.concatenate([np.zeros(1), xd[axis * nd:(axis + 1) * nd], xc[axis * ncs:(axis + 1) * ncs]])
+
+
+def lti_segment(cfg: Config, scn: Any, st: SimState, t0: float, t1: float, tgrid: np.ndarray,
+                r0: np.ndarray, v: np.ndarray, Y: np.ndarray, U: np.ndarray, XC: np.ndarray | None) -> list:
+    """Advance the configuration exactly from ``t0`` to ``t1`` with target ``r = r0 + v (t - t0)``.
+
+    Writes the outputs at the grid times ``tgrid`` (inside ``[t0, t1]``) into ``Y`` (T x M x 2,
+    positions), ``U`` (inputs) and ``XC`` (controller states, or None); ``st`` is updated to
+    time ``t1``. Non-members keep their positions and have zero input. Returns notes.
+    """
+    M = scn.M
+    deltas = scn.deltas or (None,) * M
+    y_fixed = st.outputs(deltas)
+    mem = list(cfg.members)
+    others = np.setdiff1d(np.arange(M), np.asarray(mem, dtype=int))
+    if len(others):
+        Y[:, others] = y_fixed[others][None]
+        U[:, others] = 0.0
+        if XC is not None:
+            XC[:, others] = st.xc[others][None]
+    if not mem:
+        return []
+    h_off = cfg.offsets[mem]
+    e_start = st.p[mem] - h_off - r0
+    memi: Any = np.asarray(mem)
+    if len(mem) == M and np.array_equal(memi, np.arange(M)):
+        memi = slice(None)                     # plain slices: no fancy-index copies
+
+    def emit(i0: int, e: np.ndarray, uu: np.ndarray, xc: np.ndarray | None) -> None:
+        c = len(e)
+        rt = r0 + np.outer(tgrid[i0:i0 + c] - t0, v)
+        if isinstance(memi, slice):
+            dst = Y[i0:i0 + c]
+            np.add(e, h_off[None], out=dst)
+            dst += rt[:, None, :]
+        else:
+            Y[i0:i0 + c, memi] = e + h_off[None] + rt[:, None, :]
+        U[i0:i0 + c, memi] = uu
+        if XC is not None and xc is not None:
+            XC[i0:i0 + c, memi] = xc
+
+    want = XC is not None
+    notes: list = []
+    homog = _homogeneous(cfg, scn)
+    if homog and len(mem) <= MODAL_MAX:
+        res = _modal(cfg, scn, st, t0, t1, tgrid, e_start, v, want, emit)
+    elif homog and np.all(cfg.k[mem] == cfg.k[mem[0]]) and _cheb_ok(cfg, scn, tgrid, notes):
+        res = _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want, emit, notes)
+    else:
+        res = _general(cfg, scn, st, t0, t1, tgrid, e_start, v, want, emit)
+    # end state back to physical coordinates; frozen robots keep their exact position
+    r1 = r0 + v * (t1 - t0)
+    frozen = np.asarray([g for g in mem if cfg.status[g] == FROZEN], dtype=int)
+    p_frozen = st.p[frozen].copy()
+    st.p[mem] = res["ep_end"] + h_off + r1
+    if len(frozen):
+        Y[:, frozen] = y_fixed[frozen][None]
+        st.p[frozen] = p_frozen
+    for n, g in enumerate(mem):
+        if res["xd_end"][n] is not None:
+            st.xd[g] = res["xd_end"][n]
+    st.xc[mem] = res["xc_end"].reshape(len(mem), st.xc.shape[1])
+    return notes
+
+
+def _modal(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit) -> dict:
+    mem = cfg.members
+    Mn = len(mem)
+    T = len(tgrid)
+    g, V, Vinv = _modes(cfg)
+    b1 = _member_blocks(cfg, scn, axes=1, first_only=True)[0]
+    kref = float(cfg.k[mem[0]])
+    n = b1.n
+    # k = 1 versions: Bw and Du scale with k_i
+    E = np.outer(b1.Bw[:, 0], b1.Ce[0]) / kref
+    Du1 = b1.Du[0, 0] / kref
+    # physical per-axis states X[a] (Mn x n)
+    X = np.zeros((2, Mn, n))
+    for j, gidx in enumerate(mem):
+        for a in range(2):
+            X[a, j] = _split_state(st, gidx, b1, a)
+            X[a, j, 0] = e_start[j, a]
+    c = Vinv @ np.ones(Mn)
+    Zhat = np.zeros((Mn, n + 1, 2))
+    Zhat[:, :n, 0] = Vinv @ X[0]
+    Zhat[:, :n, 1] = Vinv @ X[1]
+    Zhat[:, n, 0] = c * v[0]
+    Zhat[:, n, 1] = c * v[1]
+    Ahat = np.zeros((Mn, n + 1, n + 1))
+    Ahat[:, :n, :n] = b1.A[None] + g[:, None, None] * E[None]
+    Ahat[:, :n, n] = b1.bv[:, 0][None]
+    # output rows: e, u (, controller states)
+    sc = b1.sl_ctrl
+    nc = sc.stop - sc.start
+    q = 2 + (nc if want_ctrl else 0)
+    O = np.zeros((Mn, q, n + 1))
+    O[:, 0, :n] = b1.Ce[0]
+    O[:, 1, :n] = b1.Cu[0][None] + (g * Du1)[:, None] * b1.Ce[0][None]
+    if want_ctrl:
+        for r in range(nc):
+            O[:, 2 + r, sc.start + r] = 1.0
+    h = float(tgrid[1] - tgrid[0]) if T > 1 else 0.0
+    if T:
+        Zhat = _expm_b(Ahat, tgrid[0] - t0) @ Zhat
+        B = max(1, int(np.ceil(np.sqrt(T))))
+        K = int(np.ceil(T / B))
+        Ph = sla.expm(Ahat * h) if T > 1 else np.broadcast_to(np.eye(n + 1), Ahat.shape).copy()
+        P = np.empty((B, Mn, q, n + 1))
+        powr = np.broadcast_to(np.eye(n + 1), (Mn, n + 1, n + 1)).copy()
+        for r in range(B):
+            P[r] = O @ powr
+            powr = powr @ Ph
+        PB = powr                                     # Ph ** B
+        Zc = np.empty((K, Mn, n + 1, 2))
+        z = Zhat
+        for kk in range(K):
+            Zc[kk] = z
+            z = PB @ z
+        # raw[j, r, :, k, :] = P[r][j] @ Zc[k][j] is the modal output at time index k B + r
+        Pm = P.transpose(1, 0, 2, 3).reshape(Mn, B * q, n + 1)
+        Zm = Zc.transpose(1, 2, 0, 3).reshape(Mn, n + 1, K * 2)
+        raw = Pm @ Zm
+        # full state at the last grid time, then to t1
+        kl, rl = divmod(T - 1, B)
+        z = Zc[kl]
+        for _ in range(rl):
+            z = Ph @ z
+        Zend = _expm_b(Ahat, t1 - tgrid[-1]) @ z
+        # back to agents (one matrix product), then to time-major arrays
+        phys = (V @ raw.reshape(Mn, -1)).reshape(Mn, B, q, K, 2)
+
+        def series(rows):
+            a = phys[:, :, rows, :, :]                      # (Mn, B, [r], K, 2)
+            if isinstance(rows, int):
+                return a.transpose(2, 1, 0, 3).reshape(K * B, Mn, 2)[:T]
+            return a.transpose(3, 1, 0, 2, 4).reshape(K * B, Mn, len(range(*rows.indices(q))), 2)[:T]
+    else:
+        Zend = sla.expm(Ahat * (t1 - t0)) @ Zhat
+
+        def series(rows):
+            nr = 1 if isinstance(rows, int) else len(range(*rows.indices(q)))
+            return np.zeros((0, Mn, 2)) if isinstance(rows, int) else np.zeros((0, Mn, nr, 2))
+    Xend = np.einsum("ij,jna->ina", V, Zend[:, :n, :])      # (Mn, n, 2)
+    nd = b1.n_delta
+    if T:
+        xcs = None
+        if want_ctrl:
+            xc3 = series(slice(2, q))
+            xcs = np.concatenate([xc3[..., 0], xc3[..., 1]], axis=2)
+        emit(0, series(0), series(1), xcs)
+    res = {"ep_end": Xend[:, 0, :],
+           "xd_end": [np.concatenate([Xend[j, 1:1 + nd, 0], Xend[j, 1:1 + nd, 1]]) if nd else None
+                      for j in range(Mn)],
+           "xc_end": np.concatenate([Xend[:, sc, 0], Xend[:, sc, 1]], axis=1)}
+    return res
+
+
+def _expm_b(A: np.ndarray, t: float) -> np.ndarray:
+    """Batched ``expm(A t)``, the identity for ``t = 0``."""
+    if t == 0:
+        return np.broadcast_to(np.eye(A.shape[-1]), A.shape).copy()
+    return sla.expm(A * t)
+
+
+def _general(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit) -> dict:
+    mem = cfg.members
+    Mn = len(mem)
+    T = len(tgrid)
+    cl = assemble(cfg, scn)
+    N = cl.N
+    x0 = np.zeros(N + 2)
+    for j, gidx in enumerate(mem):
+        blk = cl.blocks[j]
+        s = _split_state(st, gidx, blk, None)
+        s[:2] = e_start[j]
+        x0[cl.offsets[j]:cl.offsets[j + 1]] = s
+    x0[N:] = v
+    Aaug = sps.bmat([[cl.A, sps.csr_matrix(cl.Bv)], [None, sps.csr_matrix((2, 2))]], format="csr")
+    ctrl_idx = np.concatenate([np.arange(cl.offsets[j] + b.sl_ctrl.start, cl.offsets[j] + b.sl_ctrl.stop)
+                               for j, b in enumerate(cl.blocks)])
+    dense = N + 2 <= DENSE_MAX
+    nctl = len(ctrl_idx) // max(Mn, 1)
+
+    def emit_states(i0: int, Xc: np.ndarray) -> None:
+        Xs = Xc[:, :N]
+        c = len(Xc)
+        xc = Xs[:, ctrl_idx].reshape(c, Mn, nctl) if want_ctrl else None
+        emit(i0, (cl.Ce @ Xs.T).T.reshape(c, Mn, 2), (cl.Cu @ Xs.T).T.reshape(c, Mn, 2), xc)
+
+    if dense:
+        Ad = Aaug.toarray()
+    if T:
+        d0 = tgrid[0] - t0
+        x = sla.expm(Ad * d0) @ x0 if dense else _expm_mult(Aaug, x0, d0)
+        h = float(tgrid[1] - tgrid[0]) if T > 1 else 0.0
+        i = 0
+        Ph = sla.expm(Ad * h) if dense else None
+        while i < T:
+            c = min(200, T - i)
+            if dense:
+                Xc = np.empty((c, N + 2))
+                for r in range(c):
+                    Xc[r] = x
+                    x = Ph @ x
+            elif c == 1:
+                Xc = x[None]
+            else:
+                Xc = spla.expm_multiply(Aaug, x, start=0.0, stop=h * (c - 1), num=c, endpoint=True)
+            emit_states(i, Xc)
+            i += c
+            xe = Xc[-1]
+            if not dense and i < T:
+                x = _expm_mult(Aaug, xe, h)
+        dend = t1 - tgrid[-1]
+    else:
+        xe, dend = x0, t1 - t0
+    xend = (sla.expm(Ad * dend) @ xe) if dense else _expm_mult(Aaug, xe, dend)
+    res = {"ep_end": np.array([xend[cl.offsets[j]:cl.offsets[j] + 2] for j in range(Mn)])}
+    xd_end, xc_end = [], []
+    for j, b in enumerate(cl.blocks):
+        seg = xend[cl.offsets[j]:cl.offsets[j + 1]]
+        xd_end.append(seg[2:b.sl_ctrl.start].copy() if b.n_delta else None)
+        xc_end.append(seg[b.sl_ctrl])
+    res["xd_end"] = xd_end
+    res["xc_end"] = np.array(xc_end).reshape(Mn, -1)
+    return res
+
+
+def _cheb_coeffs(A0: np.ndarray, E: np.ndarray, a: float, b: float, h: float,
+                 nodes: int = 48) -> tuple[np.ndarray, float]:
+    """Chebyshev coefficients ``c_m`` of ``F(lam) = expm(h (A0 + lam E))`` on ``[a, b]`` and the
+    largest error of the truncated series against ``expm`` at 65 points of ``[a, b]``."""
+    j = np.arange(nodes)
+    th = np.pi * (j + 0.5) / nodes
+    lam = (a + b) / 2 + (b - a) / 2 * np.cos(th)
+    F = sla.expm(h * (A0[None] + lam[:, None, None] * E[None]))
+    m = np.arange(nodes)
+    c = (2.0 / nodes) * np.einsum("mj,jab->mab", np.cos(np.outer(m, th)), F)
+    c[0] /= 2
+    mag = np.abs(c).reshape(nodes, -1).max(axis=1)
+    small = mag <= 1e-15 * max(mag[0], 1.0)       # at the rounding floor of the node values
+    p = next((m for m in range(1, nodes - 1) if small[m] and small[m + 1]), nodes)
+    c = c[:p]
+    x = np.linspace(-1.0, 1.0, 65)
+    lt = (a + b) / 2 + (b - a) / 2 * x
+    ref = sla.expm(h * (A0[None] + lt[:, None, None] * E[None]))
+    Tm = np.cos(np.outer(np.arange(p), np.arccos(x)))
+    approx = np.einsum("mx,mab->xab", Tm, c)
+    return c, float(np.abs(approx - ref).max() / max(1.0, np.abs(ref).max()))
+
+
+def _cheb_setup(cfg: Config, scn: Any) -> dict:
+    b1 = _member_blocks(cfg, scn, axes=1, first_only=True)[0]
+    n = b1.n
+    A0 = np.zeros((n + 1, n + 1))
+    A0[:n, :n] = b1.A
+    A0[:n, n] = b1.bv[:, 0]
+    E = np.zeros((n + 1, n + 1))
+    E[:n, :n] = np.outer(b1.Bw[:, 0], b1.Ce[0])            # includes the common gain k
+    # L_M >= 0 and Gershgorin: spec(L_M) in [0, max_i (2 deg_i + p_i)] (no eigenvalue solve)
+    LM = sps.csr_matrix(cfg.net.LM_sparse)
+    hi = float(np.max(np.asarray(abs(LM).sum(axis=1)).ravel()))
+    return {"b1": b1, "A0": A0, "E": E, "a": 0.0, "b": hi * (1 + 1e-12)}
+
+
+def _cheb_ok(cfg: Config, scn: Any, tgrid: np.ndarray, notes: list) -> bool:
+    """Whether the Chebyshev path is accurate for this configuration (else the sparse path)."""
+    if len(tgrid) < 2:
+        return False
+    S = _cheb_setup(cfg, scn)
+    c, err = _cheb_coeffs(S["A0"], S["E"], S["a"], S["b"], float(tgrid[1] - tgrid[0]))
+    if err > CHEB_TOL:
+        notes.append(f"Chebyshev expansion not accurate enough (error {err:.2g}); sparse path used.")
+        return False
+    return True
+
+
+def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit, notes) -> dict:
+    """Identical agents, common gain k: the one-step map of ``I (x) A_0 + (k L_M) (x) E`` is
+    ``F(L_M)`` with ``F(lam) = expm(h (A_0 + lam E))``; ``F`` is expanded in Chebyshev
+    polynomials over ``[0, max_i sum_j |(L_M)_ij|]`` (which contains the spectrum of L_M >= 0 by
+    Gershgorin's theorem; truncated where
+    two consecutive coefficients reach the rounding floor, 1e-15 of the largest; the expansion is
+    checked against expm to
+    ``CHEB_TOL``) and applied with the three-term recurrence — sparse products with L_M only,
+    memory linear in M."""
+    mem = cfg.members
+    Mn = len(mem)
+    T = len(tgrid)
+    S = _cheb_setup(cfg, scn)
+    b1, A0, E, a, b = S["b1"], S["A0"], S["E"], S["a"], S["b"]
+    n = b1.n
+    LM = sps.csr_matrix(cfg.net.LM_sparse)
+    Lt = ((2.0 / (b - a)) * LM - ((a + b) / (b - a)) * sps.identity(Mn, format="csr")).tocsr()
+    X = np.zeros((Mn, 2, n + 1))
+    for j, g in enumerate(mem):
+        for ax in range(2):
+            X[j, ax, :n] = _split_state(st, g, b1, ax)
+            X[j, ax, 0] = e_start[j, ax]
+    X[:, :, n] = v[None, :]
+
+    def op(h: float):
+        c, err = _cheb_coeffs(A0, E, a, b, h)
+        p = len(c)
+        Cst = c.transpose(0, 2, 1).reshape(p * (n + 1), n + 1)      # rows m (n+1) + j, cols i
+        return p, Cst, err
+
+    bufs: dict = {}
+
+    def apply(X: np.ndarray, p: int, Cst: np.ndarray) -> np.ndarray:
+        W = bufs.get(p)
+        if W is None:
+            W = bufs[p] = np.empty((Mn, 2, p, n + 1))
+        flat = X.reshape(Mn, -1)
+        W[:, :, 0, :] = X
+        if p > 1:
+            t_prev, t_cur = flat, Lt @ flat
+            W[:, :, 1, :] = t_cur.reshape(Mn, 2, n + 1)
+            for m in range(2, p):
+                t_prev, t_cur = t_cur, 2.0 * (Lt @ t_cur) - t_prev
+                W[:, :, m, :] = t_cur.reshape(Mn, 2, n + 1)
+        return (W.reshape(Mn * 2, p * (n + 1)) @ Cst).reshape(Mn, 2, n + 1)
+
+    def step(X: np.ndarray, h: float) -> np.ndarray:
+        if h == 0:
+            return X
+        p, Cst, _ = op(h)
+        return apply(X, p, Cst)
+
+    sc = b1.sl_ctrl
+    nc = sc.stop - sc.start
+    # output map of one agent-axis state: rows e, u (without the Du term), controller states
+    Omap = np.zeros((n + 1, 2 + (nc if want_ctrl else 0)))
+    Omap[:n, 0] = b1.Ce[0]
+    Omap[:n, 1] = b1.Cu[0]
+    if want_ctrl:
+        Omap[sc.start + np.arange(nc), 2 + np.arange(nc)] = 1.0
+    Du1 = float(b1.Du[0, 0])
+    if T:
+        X = step(X, float(tgrid[0] - t0))
+        h = float(tgrid[1] - tgrid[0]) if T > 1 else 0.0
+        if T > 1:
+            p, Cst, err = op(h)
+            notes.append(f"Chebyshev path: degree {p - 1} in L_M, one-step map accurate to {err:.1e} "
+                         "(relative, against expm).")
+        chunk = max(1, min(T, int(2.5e6 // max(1, Mn * 2 * (n + 1)))))
+        snap = np.empty((chunk, Mn, 2, n + 1))
+        i = 0
+        while i < T:
+            c = min(chunk, T - i)
+            for r in range(c):
+                snap[r] = X
+                if i + r < T - 1:
+                    X = apply(X, p, Cst)
+            out = snap[:c].reshape(-1, n + 1) @ Omap                  # (c Mn 2, q)
+            out = out.reshape(c, Mn, 2, -1)
+            ee = out[..., 0]
+            uu = out[..., 1].copy()
+            if Du1:
+                uu += Du1 * np.stack([(LM @ ee[r]) for r in range(c)])
+            xc = out[..., 2:].reshape(c, Mn, -1) if want_ctrl else None
+            emit(i, ee, uu, xc)
+            i += c
+        X = step(X, float(t1 - tgrid[-1]))
+    else:
+        X = step(X, float(t1 - t0))
+    nd = b1.n_delta
+    return {"ep_end": X[:, :, 0].copy(),
+            "xd_end": [np.concatenate([X[j, 0, 1:1 + nd], X[j, 1, 1:1 + nd]]) if nd else None
+                       for j in range(Mn)],
+            "xc_end": np.concatenate([X[:, 0, sc], X[:, 1, sc]], axis=1)}
+
+
+def _expm_mult(A, x, t: float) -> np.ndarray:
+    if t == 0:
+        return np.array(x, float)
+    return spla.expm_multiply(A * t, x)
+
+
+def check_no_algebraic_loop(scn: Any) -> None:
+    """Raise ModelError when a direct feed-through of C and of some delta would form an
+    algebraic loop (see :func:`nisynth.sim.agents.agent_blocks`)."""
+    if not scn.deltas:
+        return
+    if np.any(np.asarray(scn.controller.D) != 0) and any(
+            d is not None and np.any(np.asarray(d.D) != 0) for d in scn.deltas):
+        raise ModelError("algebraic loop: C(s) and an uncertainty delta_i(s) both have direct "
+                         "feed-through; make one strictly proper")
