@@ -38,21 +38,31 @@ def modal_system(n: int, m: int = 3, seed: int = 0):
 
 
 def largest_residual(cert) -> float:
-    vals = [abs(float(c.value)) for c in cert.checks
-            if c.tol is not None and isinstance(c.value, (int, float)) and "resid" in c.name.lower()]
-    for p in cert.parts:
-        vals.append(largest_residual(p))
+    """Largest re-check residual a certificate reports: the LMI equality/face residuals, the
+    spectral method's re-evaluation difference; exact certificates have none (0)."""
+    vals = []
+    res = cert.solver.get("residuals") if isinstance(cert.solver, dict) else None
+    if isinstance(res, dict):
+        vals += [abs(float(res[k])) for k in ("equality", "face", "delta")
+                 if isinstance(res.get(k), (int, float))]
+    if isinstance(cert.witness, dict) and isinstance(cert.witness.get("recheck_residual"), (int, float)):
+        vals.append(abs(float(cert.witness["recheck_residual"])))
+    vals += [largest_residual(p) for p in cert.parts]
     return max(vals, default=0.0)
 
 
-def bench(system, method, prop, repeats):
-    ni.certify(system, prop, method)  # warm-up (imports, compilation caches)
+def bench_opts(system, method, prop, repeats, **opts):
+    ni.certify(system, prop, method, **opts)  # warm-up (imports, compilation caches)
     times, cert = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        cert = ni.certify(system, prop, method)
+        cert = ni.certify(system, prop, method, **opts)
         times.append(time.perf_counter() - t0)
     return statistics.median(times), cert
+
+
+def bench(system, method, prop, repeats):
+    return bench_opts(system, method, prop, repeats)
 
 
 def main() -> None:
@@ -60,6 +70,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--sizes", type=int, nargs="+", default=[10, 30, 60])
     ap.add_argument("--lmi-repeats", type=int, default=1)
+    ap.add_argument("--dense-lmi", type=int, default=30,
+                    help="also time the dense LMI (modal fast path off) up to this order")
     args = ap.parse_args()
     ref = ni.tf([1, 1, 1], [2, 7, 17, 17, 5])
     rows = []
@@ -70,11 +82,16 @@ def main() -> None:
         sysm = modal_system(n)
         for method in ("spectral", "lmi"):
             reps = args.repeats if method == "spectral" else args.lmi_repeats
-            t, c = bench(sysm, method, "ni", reps)
-            rows.append((f"MIMO m=3 n={n}", method, t, c.verdict, largest_residual(c)))
-    print(f"{'system':28s} {'method':9s} {'median time':>12s} {'verdict':>13s} {'max residual':>13s}")
+            t, c = bench(sysm, method, "sni", reps)
+            path = c.solver.get("path", "") if method == "lmi" else ""
+            rows.append((f"MIMO m=3 n={n}", method + (f" ({path})" if path else ""), t, c.verdict,
+                         largest_residual(c)))
+        if args.dense_lmi and n <= args.dense_lmi:
+            t, c = bench_opts(sysm, "lmi", "sni", args.lmi_repeats, modal=False)
+            rows.append((f"MIMO m=3 n={n}", "lmi (dense)", t, c.verdict, largest_residual(c)))
+    print(f"{'system':28s} {'method':16s} {'median time':>12s} {'verdict':>13s} {'max residual':>13s}")
     for name, method, t, verdict, res in rows:
-        print(f"{name:28s} {method:9s} {t * 1e3:10.2f}ms {verdict:>13s} {res:13.2e}")
+        print(f"{name:28s} {method:16s} {t * 1e3:10.2f}ms {verdict:>13s} {res:13.2e}")
 
 
 if __name__ == "__main__":

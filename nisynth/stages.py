@@ -144,6 +144,10 @@ def analyse_stage(prob: Any) -> dict:
          "value": f"{sum(d.assumption_ok for d in losses)}/{len(losses)}",
          "method": "check_dic with k_i = 0, one agent at a time"},
     ]
+    if mg.ramp_lag is not None:
+        lag = np.linalg.norm(np.atleast_2d(np.asarray(mg.ramp_lag, float).reshape(net.M, -1)), axis=1)
+        summary.append({"quantity": "predicted ramp lag |e_ss|, worst robot [m]", "value": float(lag.max()),
+                        "method": "e_ss = -(k C(0))^-1 L_M^-1 (1 ⊗ v), target velocity v"})
     text = [ks.explain(), mg.explain(), region.explain(), nim.explain()]
     text += [f"loss of agent {i}: " + d.explain().splitlines()[0] for i, d in enumerate(losses)]
     figures = {}
@@ -181,7 +185,8 @@ def prove_stage(prob: Any) -> dict:
     from .proofs import prove_problem
 
     proofs = prove_problem(prob)
-    summary = [{"quantity": f"claim {p.claim}", "value": p.verdict,
+    summary = [{"quantity": "findings on the paper (inconsistencies confirmed)" if p.claim == "findings"
+                else f"claim {p.claim}", "value": p.verdict,
                 "method": "; ".join(sorted({s.method for s in p.steps}))} for p in proofs]
     text = "\n\n".join(p.explain() for p in proofs)
     return {"result": proofs, "json": {"proofs": [p.to_dict() for p in proofs]}, "text": text,

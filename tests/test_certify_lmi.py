@@ -345,3 +345,43 @@ def test_imaginary_axis_poles_keep_the_y_cone():
     assert "Y" in cert.solver["reduction"]["blocks"]
     Y = np.asarray(cert.witness["Y"])
     assert np.linalg.eigvalsh(Y)[0] > 0
+
+
+# ------------------------------------------------------------ face-reduction algebra
+def test_svec_is_an_isometry_and_sym_operator_matches_kron():
+    from nisynth.certify.lmi_reduce import smat, svec, sym_operator
+
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((4, 4))
+    X = X + X.T
+    v = svec(X)
+    assert v.size == 10 and np.isclose(np.linalg.norm(v), np.linalg.norm(X))
+    assert np.allclose(smat(v, 4), X)
+    M1, M2 = rng.standard_normal((3, 4)), rng.standard_normal((4, 2))
+    assert np.allclose(sym_operator(M1, M2) @ v, (M1 @ X @ M2).ravel())
+
+
+def test_affine_parametrisation_solves_the_lemma_equalities():
+    from nisynth.certify.lmi import y_face
+
+    sys = _min_sys("E12")
+    face = y_face(sys.A, sys.B, sys.C, rel_tol(sys))
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        Y = face.lift(rng.standard_normal(face.space.d))
+        assert np.allclose(sys.B + sys.A @ Y @ sys.C.T, 0, atol=1e-10)
+        Q = -(sys.A @ Y + Y @ sys.A.T)
+        # face: Q C^T u = 0 for u in null(CB + B^T C^T) (here CB = 0, so all of R^m)
+        assert np.allclose(Q @ sys.C.T, 0, atol=1e-10)
+
+
+def test_dual_reduction_finds_the_frequency_face_of_e10():
+    # E10 touches H = 0 at w = 1: Q R(j)^* C^T = 0 is forced, although CB + B^T C^T = 4 > 0
+    cert = certify_lmi(as_system(SYSTEMS["E10"]), "ni")
+    assert cert.holds
+    assert cert.solver["reduction"].get("dual_reductions", 0) >= 1
+    sys = _balanced_sys(_min_sys("E10"), np.asarray(cert.witness["balance"]))
+    Y = np.asarray(cert.witness["Y_balanced"])
+    Q = -(sys.A @ Y + Y @ sys.A.T)
+    x = np.linalg.solve(-1j * np.eye(sys.n) - sys.A.T, sys.C.T)  # R(j1)^* C^T
+    assert np.linalg.norm(Q @ x) < 1e-8 * np.linalg.norm(Q) * np.linalg.norm(x)

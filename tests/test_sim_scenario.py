@@ -221,6 +221,7 @@ def test_problem_loader_integration(tmp_path):
     prob = problem.load_problem(f)
     res = simulate(prob, t_final=5.0)
     assert res.t[-1] == pytest.approx(5.0)
+    assert res.name == "paper-experiment-2"
 
 
 def test_shapes():

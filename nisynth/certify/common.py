@@ -33,7 +33,7 @@ COMMON_OPTIONS = frozenset({"realization", "rtol", "minreal_tol"})
 #: ``method="auto"`` can pass one set of options to several methods)
 METHOD_OPTIONS = {
     "exact": frozenset({"max_denominator_bits"}),
-    "lmi": frozenset({"solver", "solver_options", "verbose"}),
+    "lmi": frozenset({"solver", "solver_options", "verbose", "modal"}),
     "spectral": frozenset({"zero_rtol"}),
 }
 

@@ -986,6 +986,9 @@ def certify_lmi(system: LTISystem, prop: str, **options: Any) -> Certificate:
     solver_options : dict
         Passed to the solver (Clarabel: ``accept_unknown=True`` is set unless overridden).
     verbose : bool
+    modal : bool
+        Try the modal fast path (per-mode LMIs, order >= ``MODAL_MIN_N``) before the dense LMI
+        (default ``True``); the assembled witness is re-checked on the full system either way.
     realization, rtol, minreal_tol
         See :func:`nisynth.certify.common.prepare`.
 
@@ -999,6 +1002,9 @@ def certify_lmi(system: LTISystem, prop: str, **options: Any) -> Certificate:
     solver = opts.pop("solver", "CLARABEL")
     solver_options = opts.pop("solver_options", None) or {}
     verbose = bool(opts.pop("verbose", False))
+    modal = opts.pop("modal", True)
+    if not isinstance(modal, bool):
+        raise ArgumentError(f"modal must be True or False, got {modal!r}")
     if not isinstance(solver, str):
         raise ArgumentError(f"solver must be a cvxpy solver name (str), got {solver!r}")
     if not isinstance(solver_options, dict):
@@ -1115,7 +1121,7 @@ def certify_lmi(system: LTISystem, prop: str, **options: Any) -> Certificate:
     # --- build and solve the reduced LMI -----------------------------------------------
     use_p = singular_A
     mode = {"ssni": "strict", "lossless": "lossless"}.get(prop, "ni")
-    if not use_p and mode == "ni" and n >= MODAL_MIN_N:
+    if modal and not use_p and mode == "ni" and n >= MODAL_MIN_N:
         t_fast = time.perf_counter()
         Yf, Vd, finfo = modal_witness(A, B, C, tol, solver=solver, solver_options=solver_options)
         if Yf is not None:

@@ -801,11 +801,13 @@ def scenario_from_dict(doc: Mapping[str, Any], *, controller: Any, network: Any,
     else:
         frac = _num(st.get("k_fraction", DEFAULT_K_FRACTION), se, "k_fraction", positive=True)
         k = _default_k(C, network, frac, se)
+    meta = doc.get("problem", {})
+    name = str(meta.get("name", "")) if isinstance(meta, Mapping) else ""
     try:
         return Scenario(controller=C, network=network, k=k, offsets=offsets, reference=reference,
                         model=model, initial_positions=positions, initial_headings=headings,
                         deltas=tuple(deltas), unicycle=UnicycleParams(**ukw), events=tuple(events),
-                        seed=int(seed), **skw)
+                        seed=int(seed), name=name, **skw)
     except (ArgumentError, ModelError) as exc:
         raise ProblemError(str(exc), file=file, section="simulation") from exc
 
