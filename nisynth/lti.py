@@ -19,6 +19,7 @@ coefficients are converted to rationals *exactly* (``fractions.Fraction(float)``
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from fractions import Fraction
 from numbers import Integral, Rational, Real
@@ -276,7 +277,11 @@ def _siso_from_rational(num: list[Fraction], den: list[Fraction], source: str,
         C = np.zeros((1, 0))
         D = np.array([[numf[-1] / denf[0]]])
     else:
-        A, B, C, D = ssig.tf2ss(numf, denf)
+        with warnings.catch_warnings():
+            # scipy warns about tiny leading numerator coefficients; the exact rational
+            # coefficients are kept beside the realization, so nothing is lost here
+            warnings.simplefilter("ignore", ssig.BadCoefficients)
+            A, B, C, D = ssig.tf2ss(numf, denf)
     return LTISystem(_readonly(A), _readonly(B), _readonly(C), _readonly(np.atleast_2d(D)),
                      (tuple(num), tuple(den)), source, name)
 

@@ -236,14 +236,18 @@ if given is not None:
         _match(np.linalg.eigvals(cl.A.toarray()), np.concatenate([roots, roots]), 1e-6)
 
 
-def test_chebyshev_path_matches_modal_path(monkeypatch):
+@pytest.mark.parametrize("ctrl, model, deltas", [
+    (C_REF, "uncertain", (([0.1], [1.0, 2.0]),)),
+    (([1.0, 3.0], [1.0, 1.0]), "integrator", ()),          # C(inf) = 1: the D_c k L_M e term
+])
+def test_chebyshev_path_matches_modal_path(monkeypatch, ctrl, model, deltas):
     import nisynth.sim.linear as lin
 
     M = 210
     net = Network.ring(M, {0: 1.0, 105: 1.0})
     rng = np.random.default_rng(7)
     ref = Reference("line", velocity=(0.02, -0.01), t_start=2.0)
-    scn = Scenario(C_REF, net, k=1.2, model="uncertain", deltas=(([0.1], [1.0, 2.0]),), reference=ref,
+    scn = Scenario(ctrl, net, k=1.2, model=model, deltas=deltas, reference=ref,
                    initial_positions=rng.uniform(-1, 1, (M, 2)), t_final=8.0, dt=0.02)
     cheb = simulate(scn)
     assert any("Chebyshev path" in n for n in cheb.notes)

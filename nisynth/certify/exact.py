@@ -799,6 +799,14 @@ def _scale(an: _Analysis) -> float:
     return s if math.isfinite(s) and s > 0 else 1.0
 
 
+def _float_or_inf(x: Any) -> float:
+    """float(x) for a rational, ``inf`` when it exceeds the float64 range."""
+    try:
+        return float(x)
+    except OverflowError:
+        return math.inf
+
+
 def _find_violation(an: _Analysis, scale: float, sys: LTISystem) -> dict:
     """Rational ``w*`` with ``Im G(jw*) > 0`` near the largest violation: the float64
     objective ``Im G(jw)`` (freqresp of the realization) is maximised on each interval where
@@ -836,8 +844,13 @@ def _find_violation(an: _Analysis, scale: float, sys: LTISystem) -> dict:
     for i in range(len(roots) + 1):
         lo, hi = bounds[2 * i], bounds[2 * i + 1]
         if sgn < 0:
-            wl = math.sqrt(float(lo))
-            wh = math.sqrt(float(hi)) if hi is not None else max(1e3 * scale, 1e2 * wl, 1.0)
+            wl = math.sqrt(_float_or_inf(lo))
+            if not math.isfinite(wl):  # the violating interval lies beyond float64 frequencies
+                cands.append((0.0, None, lo, hi))
+                sgn = -sgn
+                continue
+            wh = math.sqrt(_float_or_inf(hi)) if hi is not None else max(1e3 * scale, 1e2 * wl, 1.0)
+            wh = min(wh, 1e150)
             a = wl * (1 + 1e-9) if wl > 0 else min(1e-3 * scale, wh * 1e-3)
             b = wh * (1 - 1e-9)
             grid = np.geomspace(a, b, 257) if b > a else np.array([])

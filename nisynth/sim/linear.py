@@ -467,6 +467,34 @@ def _cheb_coeffs(A0: np.ndarray, E: np.ndarray, a: float, b: float, h: float,
     return c, float(np.abs(approx - ref).max() / max(1.0, np.abs(ref).max()))
 
 
+def _cheb_block(A0: np.ndarray, E: np.ndarray, a: float, b: float, h: float, B: int,
+                nodes: int = 64) -> tuple[np.ndarray, float]:
+    """Chebyshev coefficients ``c[r, m]`` of ``F_r(lam) = expm(r h (A0 + lam E))`` on ``[a, b]``
+    for ``r = 0..B`` (one truncation degree for all r), and the largest relative error of the
+    truncated series against ``expm`` evaluated directly at 33 points and every r."""
+    n1 = A0.shape[0]
+    th = np.pi * (np.arange(nodes) + 0.5) / nodes
+    lam = (a + b) / 2 + (b - a) / 2 * np.cos(th)
+    F1 = sla.expm(h * (A0[None] + lam[:, None, None] * E[None]))
+    Fr = np.empty((B + 1, nodes, n1, n1))
+    Fr[0] = np.eye(n1)
+    for r in range(1, B + 1):
+        Fr[r] = Fr[r - 1] @ F1
+    c = (2.0 / nodes) * np.einsum("mj,rjab->rmab", np.cos(np.outer(np.arange(nodes), th)), Fr)
+    c[:, 0] /= 2
+    mag = np.abs(c).max(axis=(0, 2, 3))
+    small = mag <= 1e-15 * max(mag[0], 1.0)
+    p = next((m for m in range(1, nodes - 1) if small[m] and small[m + 1]), nodes)
+    c = c[:, :p]
+    x = np.linspace(-1.0, 1.0, 33)
+    lt = (a + b) / 2 + (b - a) / 2 * x
+    rs = np.arange(B + 1)
+    ref = sla.expm((rs[:, None, None, None] * h) * (A0[None, None] + lt[None, :, None, None] * E[None, None]))
+    Tm = np.cos(np.outer(np.arange(p), np.arccos(x)))
+    approx = np.einsum("mx,rmab->rxab", Tm, c)
+    return c, float(np.abs(approx - ref).max() / max(1.0, np.abs(ref).max()))
+
+
 def _cheb_setup(cfg: Config, scn: Any) -> dict:
     b1 = _member_blocks(cfg, scn, axes=1, first_only=True)[0]
     n = b1.n
@@ -554,31 +582,51 @@ def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit, notes) -> di
     if want_ctrl:
         Omap[sc.start + np.arange(nc), 2 + np.arange(nc)] = 1.0
     Du1 = float(b1.Du[0, 0])
+    n1 = n + 1
     if T:
         X = step(X, float(tgrid[0] - t0))
         h = float(tgrid[1] - tgrid[0]) if T > 1 else 0.0
+        B, cb, err = 1, None, 0.0
         if T > 1:
-            p, Cst, err = op(h)
-            notes.append(f"Chebyshev path: degree {p - 1} in L_M, one-step map accurate to {err:.1e} "
-                         "(relative, against expm).")
-        chunk = max(1, min(T, int(2.5e6 // max(1, Mn * 2 * (n + 1)))))
-        snap = np.empty((chunk, Mn, 2, n + 1))
+            B = min(64, T)
+            while True:
+                cb, err = _cheb_block(A0, E, a, b, h, B)
+                if (cb.shape[1] <= 21 and err <= CHEB_TOL) or B == 1:
+                    break
+                B //= 2
+            notes.append(f"Chebyshev path: blocks of {B} steps, degree {cb.shape[1] - 1} in L_M, maps "
+                         f"accurate to {err:.1e} (relative, against expm).")
+        if cb is None:                                         # a single output time
+            cb = np.eye(n1)[None, None]
+        p = cb.shape[1]
+        G = np.einsum("rmij,io->rmjo", cb, Omap)               # row-vector output maps
+        q = Omap.shape[1]
+        Gst = G[:B].transpose(1, 2, 0, 3).reshape(p * n1, B * q)
+        Cst = [cb[r].transpose(0, 2, 1).reshape(p * n1, n1) for r in range(cb.shape[0])]
+        W = np.empty((Mn, 2, p, n1))
         i = 0
         while i < T:
-            c = min(chunk, T - i)
-            for r in range(c):
-                snap[r] = X
-                if i + r < T - 1:
-                    X = apply(X, p, Cst)
-            out = snap[:c].reshape(-1, n + 1) @ Omap                  # (c Mn 2, q)
-            out = out.reshape(c, Mn, 2, -1)
+            c = min(B, T - i)
+            flat = X.reshape(Mn, -1)
+            W[:, :, 0, :] = X
+            if p > 1:
+                t_prev, t_cur = flat, Lt @ flat
+                W[:, :, 1, :] = t_cur.reshape(Mn, 2, n1)
+                for m in range(2, p):
+                    t_prev, t_cur = t_cur, 2.0 * (Lt @ t_cur) - t_prev
+                    W[:, :, m, :] = t_cur.reshape(Mn, 2, n1)
+            Wf = W.reshape(Mn * 2, p * n1)
+            out = (Wf @ Gst[:, :c * q]).reshape(Mn, 2, c, q).transpose(2, 0, 1, 3)
             ee = out[..., 0]
             uu = out[..., 1].copy()
             if Du1:
-                uu += Du1 * np.stack([(LM @ ee[r]) for r in range(c)])
+                Le = LM @ ee.transpose(1, 0, 2).reshape(Mn, -1)
+                uu += Du1 * Le.reshape(Mn, c, 2).transpose(1, 0, 2)
             xc = out[..., 2:].reshape(c, Mn, -1) if want_ctrl else None
             emit(i, ee, uu, xc)
             i += c
+            r_next = B if i < T else c - 1
+            X = (Wf @ Cst[r_next]).reshape(Mn, 2, n1)
         X = step(X, float(t1 - tgrid[-1]))
     else:
         X = step(X, float(t1 - t0))

@@ -164,7 +164,8 @@ class SimResult:
 
     def explain(self) -> str:
         m = self.metrics
-        lines = [f"Simulation {self.name or ''}: {self.M} agents, {self.t[-1]:g} s, engine '{self.engine}'.",
+        title = f"Simulation {self.name}" if self.name else "Simulation"
+        lines = [f"{title}: {self.M} agents, {self.t[-1]:g} s, engine '{self.engine}'.",
                  f"Stability: {m.verdict} (closed-loop spectral abscissa {m.spectral_abscissa:.4g} 1/s, "
                  f"{m.abscissa_method}; trajectory {'diverging' if m.diverging else 'bounded'}, error growth "
                  f"x{m.error_growth:.3g}).",
@@ -224,7 +225,9 @@ def compute_metrics(t: np.ndarray, errors: np.ndarray, inputs: np.ndarray, statu
     closed-form ``predicted`` steady error (M x 2 or None) for each constant-velocity piece."""
     act = status == 0
     norms = np.hypot(errors[..., 0], errors[..., 1])
-    norms = np.where(act & np.isfinite(norms), norms, np.nan)
+    clean = bool(act.all()) and bool(np.isfinite(norms).all())   # the common case: no masking
+    if not clean:
+        norms = np.where(act & np.isfinite(norms), norms, np.nan)
     with np.errstate(all="ignore"):
         E0 = float(np.nanmax(norms[0])) if np.any(np.isfinite(norms[0])) else 0.0
         tol_v = float(tol) if tol is not None else max(0.02 * E0, 0.02)
@@ -236,13 +239,18 @@ def compute_metrics(t: np.ndarray, errors: np.ndarray, inputs: np.ndarray, statu
             continue
         t0, t1 = float(t[sel[0]]), float(t[sel[-1]])
         tail = sel[t[sel] >= t1 - 0.1 * (t1 - t0) - 1e-12]
-        ea = np.where(act[tail][..., None], errors[tail], np.nan)
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            ss = np.nanmean(ea, axis=0) if len(tail) else np.full(errors.shape[1:], np.nan)
-            dev = np.hypot(errors[sel, :, 0] - ss[None, :, 0], errors[sel, :, 1] - ss[None, :, 1])
-            dev = np.where(act[sel], dev, np.nan)
-            dmax = np.nanmax(np.where(np.isfinite(dev), dev, -np.inf), axis=1)
+            if clean:
+                ss = errors[tail].mean(axis=0)
+                es = errors[sel[0]:sel[-1] + 1]
+                dmax = np.hypot(es[..., 0] - ss[None, :, 0], es[..., 1] - ss[None, :, 1]).max(axis=1)
+            else:
+                ea = np.where(act[tail][..., None], errors[tail], np.nan)
+                ss = np.nanmean(ea, axis=0) if len(tail) else np.full(errors.shape[1:], np.nan)
+                dev = np.hypot(errors[sel, :, 0] - ss[None, :, 0], errors[sel, :, 1] - ss[None, :, 1])
+                dev = np.where(act[sel], dev, np.nan)
+                dmax = np.nanmax(np.where(np.isfinite(dev), dev, -np.inf), axis=1)
         bad = np.nonzero(dmax > tol_v)[0]
         if len(bad) == 0:
             ts = t0
