@@ -118,7 +118,8 @@ def main() -> None:
         for name, fn, limit in (("RK45", run_rk45, 1000), ("control", run_control, 100)):
             if M > limit:
                 why = (f"skipped (dense {10 * M}-state matrices: minutes)" if name == "control"
-                       else "skipped (would take minutes)")
+                       else f"skipped (sol.y alone would hold {10 * M} states x 6001 samples = "
+                            f"{10 * M * 6001 * 8 / 2**30:.1f} GiB)")
                 print(f"{M:>6} {name:>8} {why}", flush=True)
                 continue
             out, t_b, m_b = timed(lambda fn=fn, s=scn: fn(s), memory=name == "RK45")

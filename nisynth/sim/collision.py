@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sps
 from scipy.spatial import cKDTree
+from scipy.spatial.distance import pdist
 
 __all__ = ["close_pairs", "repulsion", "cbf_filter"]
 
@@ -27,12 +28,15 @@ def close_pairs(p: np.ndarray, radius: float) -> np.ndarray:
     n = len(p)
     if n < 2:
         return np.zeros((0, 2), dtype=int)
-    if n <= 160:                                   # dense test is cheaper than building a tree
-        dx = p[:, 0][:, None] - p[:, 0][None, :]
-        dy = p[:, 1][:, None] - p[:, 1][None, :]
-        i, j = np.nonzero(np.triu(dx * dx + dy * dy < radius * radius, 1))
-        return np.column_stack([i, j])
+    if n <= 160:                                   # all pairs (pdist) is cheaper than a tree
+        iu = _TRIU.get(n)
+        if iu is None:
+            iu = _TRIU[n] = np.column_stack(np.triu_indices(n, 1))
+        return iu[pdist(p) < radius]
     return cKDTree(p).query_pairs(radius, output_type="ndarray")
+
+
+_TRIU: dict = {}
 
 
 def repulsion(p: np.ndarray, radius: float, speed: float) -> np.ndarray:

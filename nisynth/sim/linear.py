@@ -15,9 +15,10 @@ matrix exponentials of the closed loop — no Runge-Kutta:
   M <= ``MODAL_MAX``.
 * ``chebyshev`` (identical agents, SISO C, common gain, larger teams): the one-step map is
   ``F(L_M)`` with ``F(lam) = expm(h (A_0 + k lam E))``, expanded in Chebyshev polynomials of
-  L_M over a Gershgorin interval containing its spectrum and applied with sparse products
-  (the truncated expansion is checked against ``expm`` to ``CHEB_TOL``; for the reference
-  controller at h = 0.01 s it has degree 2). Memory linear in M.
+  L_M over a Gershgorin interval containing its spectrum and applied with sparse products,
+  in blocks of up to 64 output steps (the truncated expansions are checked against ``expm`` to
+  ``CHEB_TOL``; for the reference controller at h = 0.01 s, blocks of 64 steps need degree 5).
+  Memory linear in M.
 * ``general`` (anything else: frozen agents, heterogeneous uncertainty, MIMO C): the sparse
   closed loop ``A = blkdiag(A_i) + blkdiag(Bw_i)(L_M (x) I_2) blkdiag(Ce_i)`` augmented with
   the constant target velocity; advanced by a dense ``expm`` for small systems and by
@@ -522,14 +523,14 @@ def _cheb_ok(cfg: Config, scn: Any, tgrid: np.ndarray, notes: list) -> bool:
 
 
 def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit, notes) -> dict:
-    """Identical agents, common gain k: the one-step map of ``I (x) A_0 + (k L_M) (x) E`` is
-    ``F(L_M)`` with ``F(lam) = expm(h (A_0 + lam E))``; ``F`` is expanded in Chebyshev
-    polynomials over ``[0, max_i sum_j |(L_M)_ij|]`` (which contains the spectrum of L_M >= 0 by
-    Gershgorin's theorem; truncated where
-    two consecutive coefficients reach the rounding floor, 1e-15 of the largest; the expansion is
-    checked against expm to
-    ``CHEB_TOL``) and applied with the three-term recurrence — sparse products with L_M only,
-    memory linear in M."""
+    """Identical agents, common gain k: the r-step map of ``I (x) A_0 + (k L_M) (x) E`` is
+    ``F_r(L_M)`` with ``F_r(lam) = expm(r h (A_0 + lam E))``. For a block of B output steps
+    (B <= 64) every ``F_r``, r = 0..B, is expanded in Chebyshev polynomials of L_M over
+    ``[0, max_i sum_j |(L_M)_ij|]`` (it contains the spectrum of ``L_M >= 0``, Gershgorin),
+    truncated where two consecutive coefficients reach the rounding floor (1e-15 of the
+    largest) and checked against ``expm`` at 33 points for every r (``CHEB_TOL``, else B is
+    halved). One three-term recurrence per block (sparse products with L_M) then gives all B
+    outputs by one dense product — memory linear in M."""
     mem = cfg.members
     Mn = len(mem)
     T = len(tgrid)
