@@ -47,6 +47,8 @@ __all__ = [
     "freqresp",
     "minreal",
     "DEFAULT_MINREAL_RTOL",
+    "readonly",
+    "reachable_basis",
 ]
 
 #: Relative tolerance of :func:`minreal`: a direction is declared uncontrollable
@@ -55,10 +57,15 @@ __all__ = [
 DEFAULT_MINREAL_RTOL = 1e-9
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float, copy=True)
-    a.setflags(write=False)
-    return a
+def readonly(a: Any, dtype: Any = float) -> np.ndarray:
+    """A read-only copy of ``a`` (results of nisynth never alias user data and cannot be
+    modified in place); ``dtype=None`` keeps the input's type."""
+    arr = np.array(a, dtype=dtype, copy=True)
+    arr.setflags(write=False)
+    return arr
+
+
+_readonly = readonly
 
 
 @dataclass(frozen=True, eq=False)
@@ -515,7 +522,7 @@ class MinimalRealization:
         return self.hidden.size == 0
 
 
-def _reachable_basis(A: np.ndarray, B: np.ndarray, rtol: float, atol: float | None) -> np.ndarray:
+def reachable_basis(A: np.ndarray, B: np.ndarray, rtol: float, atol: float | None = None) -> np.ndarray:
     """Orthonormal basis of the reachable subspace by a block-Krylov staircase with full
     re-orthogonalisation (equivalent to the orthogonal staircase form).
 
@@ -577,11 +584,11 @@ def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
     B = sys.B / scale[:, None]
     C = sys.C * scale[None, :]
     rtol = DEFAULT_MINREAL_RTOL
-    U = _reachable_basis(A, B, rtol, tol)
+    U = reachable_basis(A, B, rtol, tol)
     Up = _complement(U)
     unc = np.linalg.eigvals(Up.T @ A @ Up) if Up.shape[1] else np.zeros(0, complex)
     Ac, Bc, Cc = U.T @ A @ U, U.T @ B, C @ U
-    V = _reachable_basis(Ac.T, Cc.T, rtol, tol)
+    V = reachable_basis(Ac.T, Cc.T, rtol, tol)
     Vp = _complement(V)
     uno = np.linalg.eigvals(Vp.T @ Ac @ Vp) if Vp.shape[1] else np.zeros(0, complex)
     Am, Bm, Cm = V.T @ Ac @ V, V.T @ Bc, Cc @ V

@@ -38,7 +38,7 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
 from .errors import ArgumentError, AssumptionError, NetworkError, ProblemError
-from .lti import LTISystem, as_system
+from .lti import LTISystem, as_system, readonly
 
 __all__ = [
     "Network",
@@ -61,10 +61,8 @@ _EPS = float(np.finfo(float).eps)
 _U = _EPS / 2  # unit round-off
 
 
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.setflags(write=False)
-    return a
+def _ro(a: Any, dtype: Any = None) -> np.ndarray:
+    return readonly(a, dtype)
 
 
 def _ro_sparse(m: sps.spmatrix) -> sps.csr_matrix:

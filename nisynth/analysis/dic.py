@@ -34,15 +34,12 @@ import numpy as np
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, ShapeError
 from ..lti import as_system
+from ..lti import readonly as _ro
 from .kstar import as_lm, closed_loop_matrices, loop_polynomials, scalar_stable_set
 
 __all__ = ["DICReport", "check_dic"]
 
 
-def _ro(a: Any, dtype: Any = float) -> np.ndarray:
-    arr = np.array(a, dtype=dtype, copy=True)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ import scipy.sparse as sp
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, AssumptionError, ModelError, NetworkError, ShapeError
 from ..lti import LTISystem, as_system, freqresp
+from ..lti import readonly as _ro
 
 __all__ = [
     "KStar",
@@ -64,10 +65,6 @@ _EPS = float(np.finfo(float).eps)
 _PREC = 160  # bits of the Arb computations
 
 
-def _ro(a: Any, dtype: Any = float) -> np.ndarray:
-    arr = np.array(a, dtype=dtype, copy=True)
-    arr.setflags(write=False)
-    return arr
 
 
 # =============================================================================== network view

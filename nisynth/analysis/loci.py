@@ -34,7 +34,7 @@ import scipy.signal as ssig
 
 from ..certify.certificate import Check, to_jsonable
 from ..errors import ArgumentError, ModelError
-from ..lti import LTISystem, as_system
+from ..lti import LTISystem, as_system, readonly
 from ..network import Network
 
 __all__ = ["eigenvalue_loci", "Loci", "LociMode", "RegionCheck"]
@@ -42,10 +42,8 @@ __all__ = ["eigenvalue_loci", "Loci", "LociMode", "RegionCheck"]
 P = np.polynomial.polynomial
 
 
-def _ro(a: Any, dtype=None) -> np.ndarray:
-    a = np.array(a, dtype=dtype, copy=True)
-    a.setflags(write=False)
-    return a
+def _ro(a: Any, dtype: Any = None) -> np.ndarray:
+    return readonly(a, dtype)
 
 
 # ------------------------------------------------------------------ polynomials

@@ -43,7 +43,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, ModelError, NotSquareError
-from ..lti import LTISystem, as_system, minreal
+from ..lti import LTISystem, as_system, minreal, readonly
 
 __all__ = ["Crossing", "LoopMargins", "loop_margins", "DEFAULT_RTOL"]
 
@@ -728,10 +728,8 @@ def loop_margins(L: Any, *, rtol: float = DEFAULT_RTOL) -> LoopMargins:
         rtol=float(rtol))
 
 
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.setflags(write=False)
-    return a
+def _ro(a: Any, dtype: Any = None) -> np.ndarray:
+    return readonly(a, dtype)
 
 
 def _stable_gain_intervals(A, B, C, d, crit: list[float], scale: float, rtol: float,

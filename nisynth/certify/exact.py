@@ -625,7 +625,7 @@ def _rounding_alternative(tf: _TF, sys: LTISystem) -> tuple[_TF, str] | None:
     dcf = [float(c) for c in tf.den.coeffs()]
     if not all(math.isfinite(v) for v in dcf):
         return None
-    rts = np.roots(dcf[::-1])
+    rts = _float_roots(dcf[::-1])
     rho = float(np.max(np.abs(rts))) if rts.size else 0.0
     norms = sys.norms()
     if tf.source == "state-space":
@@ -784,6 +784,17 @@ def _rational_sqrt_inside(lo: fmpq, hi: fmpq | None) -> Fraction:
     raise AssertionError("no rational point found in a nonempty interval")  # pragma: no cover
 
 
+def _float_roots(c: list[float]) -> np.ndarray:
+    """Float roots of a polynomial (highest power first) for scaling heuristics only; empty when
+    the coefficients' range defeats float64 (e.g. a subnormal leading coefficient)."""
+    try:
+        with np.errstate(all="ignore"):
+            r = np.roots(c)
+    except np.linalg.LinAlgError:
+        return np.zeros(0, complex)
+    return r[np.isfinite(r)]
+
+
 def _scale(an: _Analysis) -> float:
     """Characteristic frequency: geometric mean of the nonzero pole and zero magnitudes."""
     mags = []
@@ -791,7 +802,7 @@ def _scale(an: _Analysis) -> float:
         if p.degree() > 0:
             c = [float(v) for v in p.coeffs()]
             if all(math.isfinite(v) for v in c):
-                rts = np.roots(c[::-1])
+                rts = _float_roots(c[::-1])
                 mags += [abs(z) for z in rts if np.isfinite(z) and abs(z) > 0]
     if not mags:
         return 1.0

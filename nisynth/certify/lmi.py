@@ -126,6 +126,7 @@ import scipy.linalg as sla
 
 from ..errors import ArgumentError, ModelError
 from ..lti import LTISystem, freqresp
+from ..lti import readonly as _ro
 from .certificate import Certificate, Check
 from .common import check_options, fail_certificate, prepare, rel_tol
 from .lmi_reduce import (
@@ -970,10 +971,6 @@ def _fails(prep, prop, checks, reasons, witness=None, solver=None) -> Certificat
                        reasons=tuple(reasons), solver=solver or {}, system=prep.info)
 
 
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 def certify_lmi(system: LTISystem, prop: str, **options: Any) -> Certificate:

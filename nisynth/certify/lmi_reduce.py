@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..lti import reachable_basis
+
 __all__ = [
     "svec",
     "smat",
@@ -99,25 +101,10 @@ def null_basis(M: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def krylov_basis(A: np.ndarray, B: np.ndarray, rtol: float) -> np.ndarray:
-    """Orthonormal basis of ``range[B, AB, A^2 B, ...]`` (block-Krylov staircase with full
-    re-orthogonalisation). A new direction is kept when its singular value exceeds ``rtol``
-    times the norm of the map that produced it (``||B||`` first, then ``||A||``)."""
-    n = A.shape[0]
-    U = np.zeros((n, 0))
-    W = B
-    scale = float(np.linalg.norm(B, 2)) if B.size else 0.0
-    nA = float(np.linalg.norm(A, 2)) if A.size else 0.0
-    while U.shape[1] < n and W.size:
-        for _ in range(2):
-            W = W - U @ (U.T @ W)
-        u, sv, _ = np.linalg.svd(W, full_matrices=False)
-        r = int(np.sum(sv > max(rtol * scale, np.finfo(float).tiny)))
-        if r == 0:
-            break
-        U = np.hstack([U, u[:, :r]])
-        W = A @ u[:, :r]
-        scale = nA
-    return U
+    """Orthonormal basis of ``range[B, AB, A^2 B, ...]`` (the staircase of
+    :func:`nisynth.lti.reachable_basis`): a new direction is kept when its singular value
+    exceeds ``rtol`` times the norm of the map that produced it (``||B||`` first, then ``||A||``)."""
+    return reachable_basis(A, B, rtol)
 
 
 def orth_complement(W: np.ndarray, tol: float) -> np.ndarray:

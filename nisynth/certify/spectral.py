@@ -75,6 +75,7 @@ from scipy.optimize import minimize_scalar
 
 from ..errors import ArgumentError
 from ..lti import LTISystem, as_system, freqresp, minreal
+from ..lti import readonly as _ro
 from .certificate import Certificate, Check, to_jsonable
 from .common import DEFAULT_RTOL, check_options, prepare
 
@@ -103,10 +104,6 @@ FINITE_BOUND = 1e8
 
 
 # ---------------------------------------------------------------------------- results
-def _ro(a: Any, dtype: Any = float) -> np.ndarray:
-    arr = np.array(a, dtype=dtype, copy=True)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import ArgumentError, ModelError, NisynthError, ProblemError
 from ..lti import LTISystem, as_system
+from ..lti import readonly as _ro
 
 __all__ = ["Scenario", "Reference", "Event", "UnicycleParams", "formation_offsets",
            "scenario_from_dict", "SHAPES", "DEFAULT_K_FRACTION"]
@@ -36,10 +37,6 @@ SHAPES = ("triangle", "square", "polygon", "line")
 DEFAULT_K_FRACTION = 0.3
 
 
-def _ro(a: Any, dtype: Any = float) -> np.ndarray:
-    arr = np.array(a, dtype=dtype, copy=True)
-    arr.setflags(write=False)
-    return arr
 
 
 # ----------------------------------------------------------------------------- shapes
