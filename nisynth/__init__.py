@@ -12,6 +12,7 @@ The public API (design.md section 4)::
     ni.robust_kstar(C, net, family), ni.ni_margin(C, net, k)
     prob = ni.load_problem("problems/paper_experiment1.toml")
     ni.simulate(prob), ni.prove("lemma3", C=C, L_M=net)
+    ni.synthesize(prob.requirements), ni.campaign(prob)
 
 Analysis, simulation and proof modules are imported on first use, so ``import nisynth`` stays fast.
 """
@@ -52,6 +53,9 @@ _LAZY = {
     "simulate": "sim", "Scenario": "sim", "SimResult": "sim",
     "prove": "proofs", "Proof": "proofs", "prove_problem": "proofs",
     "load_problem": "problem", "Problem": "problem",
+    "synthesize": "synthesis", "Requirements": "synthesis", "Design": "synthesis",
+    "campaign": "campaigns", "Sweep": "campaigns", "CampaignResult": "campaigns",
+    "sweep_from_dict": "campaigns",
 }
 
 __all__ = [

@@ -1,6 +1,7 @@
 """The ``nisynth`` command line.
 
-``nisynth run|certify|kstar|analyse|simulate|prove PROBLEM.toml [--json] [--out DIR]``.
+``nisynth run|certify|kstar|analyse|simulate|prove|synthesize PROBLEM.toml [--json] [--out DIR]``.
+``nisynth campaign PROBLEM.toml [--workers N] [--dask ADDRESS] [--resume] [--out DIR] [--json]``.
 ``--json`` prints one JSON object on stdout; errors go to stderr as one line with a
 non-zero exit status (2 for bad input, 1 for an internal failure).
 """
@@ -58,13 +59,24 @@ def build_parser() -> argparse.ArgumentParser:
     for name, helptext in (("kstar", "exact critical gain k* of the formation loop"),
                            ("analyse", "k*, margins, decentralized gains and robustness"),
                            ("simulate", "simulate the problem's scenario"),
-                           ("prove", "check the paper's claims exactly on the problem's data")):
+                           ("prove", "check the paper's claims exactly on the problem's data"),
+                           ("synthesize", "synthesize a certified SNI controller from [requirements]")):
         s = sub.add_parser(name, help=helptext)
         s.add_argument("problem", type=Path)
         s.add_argument("--json", action="store_true")
-        if name == "simulate":
+        if name in ("simulate", "synthesize"):
             s.add_argument("--out", type=Path, default=None, help="directory for plots")
     sub.choices["analyze"] = sub.choices["analyse"]
+
+    g = sub.add_parser("campaign", help="run the problem's [campaign]: scenario sweeps, locally or on Dask")
+    g.add_argument("problem", type=Path)
+    g.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
+    g.add_argument("--dask", metavar="ADDRESS", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    g.add_argument("--resume", action="store_true", help="keep the scenarios already saved in --out")
+    g.add_argument("--out", type=Path, default=None,
+                   help="results folder (default: nisynth-campaign/<problem name>)")
+    g.add_argument("--no-plots", action="store_true", help="skip the summary plots")
+    g.add_argument("--json", action="store_true")
     return p
 
 
@@ -113,9 +125,10 @@ def _cmd_stage(args: argparse.Namespace) -> int:
 
     prob = load_problem(args.problem)
     fn = {"kstar": stages.kstar_stage, "analyse": stages.analyse_stage, "analyze": stages.analyse_stage,
-          "simulate": stages.simulate_stage, "prove": stages.prove_stage}[args.command]
+          "simulate": stages.simulate_stage, "prove": stages.prove_stage,
+          "synthesize": stages.synthesize_stage}[args.command]
     kwargs: dict[str, Any] = {}
-    if args.command == "simulate":
+    if args.command in ("simulate", "synthesize"):
         kwargs["out"] = args.out
     res = fn(prob, **kwargs)
     _emit(res["json"], res["text"], args.json)
@@ -134,11 +147,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from .campaigns import campaign
+    from .problem import load_problem
+
+    prob = load_problem(args.problem)
+    out = args.out if args.out is not None else Path("nisynth-campaign") / prob.name
+    res = campaign(prob, workers=args.workers, dask=args.dask, out=out, resume=args.resume,
+                   progress=not args.json, plots=not args.no_plots)
+    _emit({**res.summary(), "table": str(Path(out) / "campaign.csv")},
+          f"{res.explain()}\ntable, summary and plots in {out}", args.json)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``nisynth`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = {"certify": _cmd_certify, "run": _cmd_run}.get(args.command, _cmd_stage)
+    if args.command == "campaign":
+        handler = _cmd_campaign
     try:
         return handler(args)
     except NisynthError as exc:

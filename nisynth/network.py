@@ -16,9 +16,12 @@ holds iff ``L_M = L_M^T > 0``:
   pinned agents, so ``L_M`` is singular iff some component contains no pinned agent
   (its indicator vector lies in the kernel).
 
-:meth:`Network.check` names the agents that break it. :meth:`Network.lambda_max` and
-:meth:`Network.lambda_min` return *certified* brackets (a Rayleigh quotient on one side, a
-floating-point Cholesky / LDL^T inertia proof with a rounding-error bound on the other).
+:meth:`Network.check` names the agents that break it (connected components by
+``scipy.sparse.csgraph``, cached). :meth:`Network.lambda_max` and :meth:`Network.lambda_min`
+return brackets: a Rayleigh quotient on one side, and on the other a floating-point Cholesky /
+LDL^T inertia proof with a rounding-error bound or, for ``lambda_max`` of large networks, a
+block-residual bound with a randomized Lanczos gap guard (:func:`lanczos_lambda_max`; the
+method string says which).
 
 :func:`networked` composes a homogeneous agent (or controller) model ``G`` with a network
 into ``L_M (x) G`` (paper, Lemma 1), which :func:`nisynth.certify` certifies structurally.
@@ -48,6 +51,9 @@ __all__ = [
     "network_from_dict",
     "DENSE_MAX",
     "DENSE_EIG_MAX",
+    "LANCZOS_DELTA",
+    "extreme_bound",
+    "lanczos_lambda_max",
 ]
 
 #: dense ``L``, ``P``, ``LM`` are refused above this many agents (use the ``_sparse`` forms)
@@ -56,6 +62,18 @@ DENSE_MAX = 20000
 DENSE_EIG_MAX = 5000
 #: ``lambda_max`` / ``lambda_min`` use dense factorizations up to this many agents
 DENSE_BOUND_MAX = 1000
+
+#: ``lambda_max(method="auto")`` uses the dense Cholesky certificate up to this many agents
+DENSE_LMAX_MAX = 200
+#: ``lambda_max(method="auto")`` uses the sparse LDL^T certificate up to this many agents
+LDL_AUTO_MAX = 2000
+#: an unresolved Lanczos gap guard falls back to LDL^T up to this many agents (else Gershgorin)
+LDL_FALLBACK_MAX = 10000
+#: Kuczynski-Wozniakowski constant of the Lanczos failure-probability bound
+_KW_C = 1.648
+#: default failure probability of the randomized gap guard of the Lanczos bracket
+LANCZOS_DELTA = 1e-10
+_LMAX_METHODS = ("auto", "dense", "ldl", "sparse", "lanczos")
 
 _EPS = float(np.finfo(float).eps)
 _U = _EPS / 2  # unit round-off
@@ -96,6 +114,53 @@ def _as_weight(x: Any, what: str) -> float:
     return f
 
 
+def _edges_fast(M: int, edges: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Vectorized reading of a numeric ``(k, 2)`` / ``(k, 3)`` edge array (or list of equal-length
+    numeric tuples): ``(i, j, w)`` with ``i < j``, duplicates merged. ``None`` when the input is
+    not such an array or breaks a rule; the caller then reads it edge by edge, which names the
+    offending edge in its error message."""
+    if isinstance(edges, np.ndarray):
+        arr = edges
+    elif isinstance(edges, (list, tuple)):
+        if not edges:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+        try:
+            arr = np.asarray(edges)
+        except (ValueError, TypeError):
+            return None
+        if arr.ndim == 2 and arr.shape[1] == 3 and bool in set(map(type, (e[2] for e in edges))):
+            return None  # a boolean is not a weight
+    else:
+        return None
+    if arr.ndim == 1 and arr.size == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    if arr.ndim != 2 or arr.shape[1] not in (2, 3) or arr.dtype.kind not in "iuf":
+        return None
+    ab = arr[:, :2]
+    if arr.dtype.kind == "f":
+        if not np.all(np.isfinite(ab)) or not np.all(ab == np.round(ab)):
+            return None
+    ab = ab.astype(np.int64)
+    a, b = ab[:, 0], ab[:, 1]
+    if a.size and (a.min() < 0 or b.min() < 0 or a.max() >= M or b.max() >= M or np.any(a == b)):
+        return None
+    w = arr[:, 2].astype(float) if arr.shape[1] == 3 else np.ones(len(a))
+    if not np.all(np.isfinite(w)) or np.any(w < 0):
+        return None
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * M + hi
+    order = np.argsort(key, kind="stable")
+    key, lo, hi, w = key[order], lo[order], hi[order], w[order]
+    first = np.ones(len(key), dtype=bool)
+    first[1:] = key[1:] != key[:-1]
+    if not np.all(first):
+        grp = np.cumsum(first) - 1
+        if np.any(w != w[first][grp]):
+            return None  # the same edge with different weights: let the loop name it
+        lo, hi, w = lo[first], hi[first], w[first]
+    return lo, hi, w
+
+
 # ============================================================ certified eigen-bounds
 @dataclass(frozen=True)
 class EigBound:
@@ -108,10 +173,15 @@ class EigBound:
     lo, hi : float
         Proven bounds (see ``method`` and ``detail``).
     method : str
-        ``"rayleigh+cholesky"`` (dense), ``"rayleigh+ldl"`` (sparse), or a fallback such as
-        ``"rayleigh+gershgorin"``.
+        Which certificate bounds the far side: ``"rayleigh+cholesky"`` (dense) and
+        ``"rayleigh+ldl"`` (sparse LDL^T) are deterministic proofs up to a rounding-error
+        bound; ``"rayleigh+lanczos-gap"`` (``lambda_max`` only) is a proven block-residual
+        bound whose gap condition is established by a randomized Lanczos guard, so ``hi``
+        holds with probability ``>= 1 - delta`` over the guard's random start (``delta`` in
+        ``detail``); ``"rayleigh+gershgorin"`` / ``"rayleigh+structural"`` are proven but loose
+        fallbacks. The Rayleigh side is always a deterministic proof.
     detail : str
-        How each side was proven.
+        How each side was proven (and, for a fallback, why the faster route did not certify).
     """
 
     value: float
@@ -191,6 +261,87 @@ def _psd_lower_bound(S: Any, dense: bool) -> tuple[bool, float, float]:
     return True, float(np.min(d)), err
 
 
+def extreme_bound(A: Any, top: bool, method: str = "auto", *, delta: float = LANCZOS_DELTA,
+                  seed: Any = None, gershgorin: float | None = None) -> EigBound:
+    """Bracket of ``lambda_max`` (``top``) or ``lambda_min`` of a sparse symmetric positive
+    semidefinite matrix (e.g. ``L_M``); see :meth:`Network.lambda_max` for the methods and what
+    each proves. ``gershgorin``: a proven upper bound of ``lambda_max`` for the fallback
+    (default ``||A||_inf``)."""
+    A = sps.csr_matrix(A, dtype=float)
+    n = A.shape[0]
+    if method == "auto" and top:
+        method = "dense" if n <= DENSE_LMAX_MAX else ("ldl" if n <= LDL_AUTO_MAX else "lanczos")
+    elif method == "auto":
+        method = "dense" if n <= DENSE_BOUND_MAX else "ldl"
+    if method == "lanczos" and (not top or n < 16):
+        method = "dense" if n <= DENSE_BOUND_MAX else "ldl"
+    note = ""
+    if method == "lanczos":
+        eb, info = lanczos_lambda_max(A, delta=delta, seed=seed)
+        if eb is not None:
+            return eb
+        if not info:  # no Ritz block at all: the largest diagonal entry is a Rayleigh quotient
+            k = int(np.argmax(A.diagonal()))
+            info = {"beta_hat": math.nan, "theta": math.nan, "steps": 0,
+                    "rayleigh": float(A[k, k]), "rounding": 0.0}
+        note = (f" (lanczos guard unresolved: beta_hat = {info['beta_hat']:.6g} >= theta = "
+                f"{info['theta']:.6g} after {info['steps']} steps)")
+        if n > LDL_FALLBACK_MAX:
+            scale = float(np.max(abs(A) @ np.ones(n)))
+            g = gershgorin if gershgorin is not None else scale
+            rho, rnd = info["rayleigh"], info["rounding"]
+            return EigBound(rho, rho - rnd, max(g, rho), "rayleigh+gershgorin",
+                            f"lo: Rayleigh quotient (rounding {rnd:.1e}); hi: Gershgorin bound (proven, "
+                            f"loose){note}")
+        method = "ldl"
+    dense = method == "dense"
+    row_nnz = int(np.max(np.diff(A.indptr))) if n else 1
+    scale = float(np.max(abs(A) @ np.ones(n)))  # ||L_M||_inf >= ||L_M||_2
+    if dense or n <= 2:
+        Ad = A.toarray()
+        lam, V = np.linalg.eigh(Ad)
+        x = V[:, -1] if top else V[:, 0]
+        kind = "cholesky"
+    else:
+        Ad = None
+        kind = "ldl"
+        if top:
+            _, X = spla.eigsh(A, k=1, which="LA", tol=1e-14, ncv=min(n, 40))
+        else:
+            try:
+                _, X = spla.eigsh(A, k=1, sigma=-1e-3 * scale, which="LM", tol=1e-14)
+            except (RuntimeError, spla.ArpackNoConvergence):
+                _, X = spla.eigsh(A, k=1, which="SA", tol=1e-12, maxiter=20 * n)
+        x = X[:, 0]
+    rho, rnd, r = _rayleigh(A, x, row_nnz)
+    eye = sps.identity(n, format="csr")
+    tau = max(1e-10 * max(abs(rho), scale * 1e-6), 4 * r, 64 * n * _EPS * scale)
+    detail_r = f"Ritz residual {r:.2e}"
+    for _ in range(4):
+        sigma = rho + tau if top else rho - tau
+        S = (sigma * eye - A) if top else (A - sigma * eye)
+        ok, piv, err = _psd_lower_bound(S.toarray() if Ad is not None else S, Ad is not None)
+        if ok and err < tau:
+            if top:
+                return EigBound(rho, rho - rnd, sigma + err, f"rayleigh+{kind}",
+                                f"lo: Rayleigh quotient (rounding {rnd:.1e}); hi: {kind} of "
+                                f"sigma I - L_M with sigma = {sigma:.12g}, min pivot {piv:.3g}, "
+                                f"rounding bound {err:.1e}; {detail_r}{note}")
+            return EigBound(rho, sigma - err, rho + rnd, f"rayleigh+{kind}",
+                            f"hi: Rayleigh quotient (rounding {rnd:.1e}); lo: {kind} of "
+                            f"L_M - sigma I with sigma = {sigma:.12g}, min pivot {piv:.3g}, "
+                            f"rounding bound {err:.1e}; {detail_r}")
+        tau *= 1e3
+    if top:
+        g = gershgorin if gershgorin is not None else scale
+        return EigBound(rho, rho - rnd, max(g, rho), "rayleigh+gershgorin",
+                        f"factorization could not certify; hi from Gershgorin max_i(2 deg_i + p_i); "
+                        f"{detail_r}{note}")
+    return EigBound(rho, 0.0, rho + rnd, "rayleigh+structural",
+                    "factorization could not certify; lo = 0 because L_M is a sum of PSD terms "
+                    f"(non-negative weights and gains); {detail_r}")
+
+
 def _rayleigh(A: Any, x: np.ndarray, row_nnz: int) -> tuple[float, float, float]:
     """Rayleigh quotient ``rho``, its rounding bound, and the residual ``||A x - rho x||/||x||``."""
     x = np.asarray(x, dtype=float).ravel()
@@ -201,6 +352,247 @@ def _rayleigh(A: Any, x: np.ndarray, row_nnz: int) -> tuple[float, float, float]
     rnd = _gamma(row_nnz + x.size + 2) * float(absx @ (abs(A) @ absx)) / xx * 2.0
     r = float(np.linalg.norm(Ax - rho * x)) / math.sqrt(xx)
     return rho, rnd, r
+
+
+
+
+def _kw_eps(n: int, k: int, delta: float) -> float:
+    """Relative accuracy ``eps`` certified with probability ``>= 1 - delta`` after ``k`` Lanczos
+    vectors on an ``n x n`` symmetric positive semidefinite matrix from a start vector drawn
+    uniformly on the unit sphere.
+
+    Kuczynski and Wozniakowski (SIAM J. Matrix Anal. Appl. 13(4), 1992, Thm 4.2): the largest
+    Ritz value ``xi`` satisfies ``P[xi <= (1 - eps) lambda_max] <= 1.648 sqrt(n) exp(-sqrt(eps)
+    (2q - 1))`` with q the number of matrix-vector products. We use ``q = k - 1`` (the
+    conservative reading of their count), i.e. ``eps = (ln(1.648 sqrt(n) / delta) / (2k - 3))^2``.
+    """
+    m = 2 * k - 3
+    if m <= 0:
+        return math.inf
+    return (math.log(_KW_C * math.sqrt(max(n, 1)) / delta) / m) ** 2
+
+
+def _two_by_two(theta: float, r: float, beta: float) -> float:
+    """``lambda_max([[theta, r], [r, beta]])`` (the block bound, see :func:`lanczos_lambda_max`)."""
+    return 0.5 * (theta + beta) + math.hypot(0.5 * (theta - beta), r)
+
+
+def _deflated_lanczos(A: Any, X: np.ndarray, theta: float, r: float, delta: float,
+                      rng: np.random.Generator, kmax: int, every: int, target: float,
+                      pad: float) -> tuple[float, float, int, float, float]:
+    """Plain Lanczos on ``B = P A P`` (``P = I - X X^T``) from ``P g``, g standard normal.
+
+    Every ``every`` steps the largest Ritz value ``xi`` gives, with the per-look failure
+    probability ``delta`` (the caller divides its budget by the number of looks),
+    ``lambda_max(B) <= beta_hat = xi / (1 - eps_k) + pad`` (:func:`_kw_eps`); it stops as soon
+    as the block bound ``_two_by_two(theta, r, beta_hat)`` is within ``target`` of ``theta``.
+    Returns ``(hi, beta_hat, k, eps_k, xi)`` of the last look.
+    """
+    import scipy.linalg as _sla
+
+    n = A.shape[0]
+    p = X.shape[1]
+    dim = n - p
+
+    def proj(v: np.ndarray) -> np.ndarray:
+        return v - X @ (X.T @ v)
+
+    q = proj(rng.standard_normal(n))
+    q = proj(q)
+    q /= np.linalg.norm(q)
+    q_prev = np.zeros(n)
+    b_prev = 0.0
+    al: list[float] = []
+    be: list[float] = []
+    best = (math.inf, math.inf, 0, math.inf, math.nan)
+    kmax = max(2, min(kmax, dim))
+    for k in range(1, kmax + 1):
+        w = proj(A @ q)
+        a = float(q @ w)
+        w -= a * q + b_prev * q_prev
+        w -= float(q @ w) * q  # local re-orthogonalization (keeps the recurrence tidy)
+        b = float(np.linalg.norm(w))
+        al.append(a)
+        last = k == kmax or b <= 1e-300
+        if k >= 2 and (k % every == 0 or last):
+            xi = float(_sla.eigvalsh_tridiagonal(np.array(al), np.array(be),
+                                                 select="i", select_range=(k - 1, k - 1))[0])
+            eps = _kw_eps(dim, k, delta)
+            if eps < 1:
+                bh = max(xi, 0.0) / (1 - eps) + pad
+                hi = _two_by_two(theta, r, bh)
+                if hi < best[0]:
+                    best = (hi, bh, k, eps, xi)
+                if bh < theta and hi - theta <= target:
+                    return best
+        if last:
+            break
+        be.append(b)
+        q_prev, q = q, w / b
+        b_prev = b
+    return best
+
+
+def _lanczos_ritz(A: Any, p: int, rng: np.random.Generator, tol: float, mmax: int = 150) -> np.ndarray | None:
+    """Top ``p`` Ritz vectors of ``A`` from a plain Lanczos run (random start, basis kept, no
+    re-orthogonalization), stopped when the usual residual estimates ``b_m |s_mi|`` of the top
+    ``p`` Ritz pairs fall below ``tol * theta_1`` or after ``mmax`` steps. Only an estimate:
+    every bound built on the vectors is re-verified from explicit residuals, so a poor block
+    costs a fallback, not a wrong bracket. ``None`` on an early breakdown."""
+    import scipy.linalg as _sla
+
+    n = A.shape[0]
+    mmax = min(mmax, n - 1)
+    V = np.empty((mmax + 1, n))
+    q = rng.standard_normal(n)
+    V[0] = q / np.linalg.norm(q)
+    al: list[float] = []
+    be: list[float] = []
+    b_prev = 0.0
+    for m in range(1, mmax + 1):
+        w = A @ V[m - 1]
+        a = float(V[m - 1] @ w)
+        w -= a * V[m - 1]
+        if m > 1:
+            w -= b_prev * V[m - 2]
+        b = float(np.linalg.norm(w))
+        al.append(a)
+        if m >= p + 2 and (m % 10 == 0 or m == mmax or b <= 1e-300):
+            th, S = _sla.eigh_tridiagonal(np.array(al), np.array(be), select="i",
+                                          select_range=(m - p, m - 1))
+            est = b * np.abs(S[-1, :])
+            if np.all(est <= tol * max(abs(th[-1]), 1e-300)) or b <= 1e-300 or m == mmax:
+                return V[:m].T @ S  # at m == mmax: not converged, still usable (re-verified)
+        if b <= 1e-300:
+            return None
+        be.append(b)
+        V[m] = w / b
+        b_prev = b
+    return None
+
+
+def lanczos_lambda_max(A: Any, *, delta: float = LANCZOS_DELTA, seed: Any = None,
+                       block: int = 2, eigsh_tol: float = 1e-7, kmax: int = 300,
+                       target_rtol: float = 1e-11) -> tuple[EigBound | None, dict]:
+    """Lanczos bracket of ``lambda_max`` of a sparse symmetric positive semidefinite ``A``.
+
+    Steps (``p = block`` Ritz vectors):
+
+    1. A plain Lanczos run from a random start (:func:`_lanczos_ritz`; on a retry
+       ``scipy.sparse.linalg.eigsh`` with a block of ``2p``) gives ``p`` Ritz vectors; ``X``
+       (n x p) is their QR orthonormalization, ``Theta = X^T A X``, ``R = A X - X Theta`` (formed explicitly).
+    2. **Lower bound (proven).** ``y = X s`` for the top eigenvector s of ``Theta``; its
+       Rayleigh quotient minus a rounding bound is ``<= lambda_max`` (Courant-Fischer).
+    3. **Block bound (proven).** For a unit vector ``z = X a + w`` with ``w ⊥ X``:
+       ``z^T A z = a^T Theta a + 2 a^T R^T w + w^T A w <= theta ||a||^2 + 2 r ||a|| ||w|| +
+       beta ||w||^2``, with ``theta = lambda_max(Theta)``, ``r = ||R||_2 <= ||R||_F`` and
+       ``beta = lambda_max`` of ``A`` compressed to ``X^⊥``; hence ``lambda_max(A) <=
+       lambda_max([[theta, r], [r, beta]]) <= theta + r^2 / (theta - beta)`` when
+       ``beta < theta``. ``theta``, ``r`` enter with rounding bounds, plus a pad for the
+       departure of X from orthonormality (first order).
+    4. **Gap guard (probabilistic).** ``beta`` is bounded by a plain Lanczos run on
+       ``P A P`` (``P = I - X X^T``) from ``P g``, g standard normal from ``seed`` (fresh
+       entropy by default; the seed is recorded): ``P g`` is uniformly distributed on the
+       sphere of ``X^⊥`` and the compression is PSD, so the Kuczynski-Wozniakowski bound
+       (:func:`_kw_eps`) gives ``beta <= xi / (1 - eps)`` except with probability ``delta``
+       (split by a union bound over the two attempts and the looks at the Ritz value). The
+       probability is over the start vector, for a matrix not chosen with knowledge of the
+       seed, and is the exact-arithmetic one: the recurrence runs in floating point without
+       full re-orthogonalization, which only duplicates converged Ritz values (Paige;
+       Greenbaum 1989) and is not covered by the theorem; a pad of
+       ``64 k u ||A||_inf`` covers the rounding of the Ritz value itself.
+
+    What is proven outright: ``lo``, and ``hi`` *given* ``beta <= beta_hat``. What holds with
+    probability ``>= 1 - delta``: ``beta <= beta_hat``. When the guard cannot show
+    ``beta_hat < theta`` within ``kmax`` steps (the top eigenvalues cluster within the
+    guard's resolution) the function returns ``(None, info)`` and the caller falls back.
+
+    Returns
+    -------
+    (EigBound or None, dict)
+        The bracket (``method="rayleigh+lanczos-gap"``) and diagnostics.
+    """
+    n = A.shape[0]
+    if not (0 < delta < 1):
+        raise ArgumentError(f"delta must be in (0, 1), got {delta!r}")
+    p = int(min(max(block, 1), n - 2))
+    absA = abs(A)
+    ones = np.ones(n)
+    scale = float(np.max(absA @ ones)) if n else 0.0  # ||A||_inf >= ||A||_2
+    row_nnz = int(np.max(np.diff(A.indptr))) if n else 1
+    ss = np.random.SeedSequence(seed)
+    rng = np.random.default_rng(ss)
+    info: dict = {}
+    for source in ("lanczos", "eigsh"):
+        Xe = _lanczos_ritz(A, p, rng, eigsh_tol) if source == "lanczos" else None
+        if source == "eigsh":
+            p = int(min(2 * p, n - 2))
+            try:
+                _, Xe = spla.eigsh(A, k=p, which="LA", tol=eigsh_tol, v0=rng.standard_normal(n),
+                                   ncv=min(n, max(20, 2 * p + 1)), maxiter=40)
+            except spla.ArpackNoConvergence as exc:  # a clustered top: use what converged
+                Xe = exc.eigenvectors if exc.eigenvectors.shape[1] >= 1 else None
+        if Xe is None:
+            continue
+        # two attempts at most, each with half the failure budget (union bound)
+        eb, info = _block_bracket(A, Xe, absA, scale, row_nnz, delta / 2, rng, kmax, target_rtol, ss,
+                                  source, delta)
+        if eb is not None:
+            return eb, info
+    return None, info
+
+
+def _block_bracket(A: Any, Xe: np.ndarray, absA: Any, scale: float, row_nnz: int, delta: float,
+                   rng: np.random.Generator, kmax: int, target_rtol: float, ss: Any,
+                   source: str, delta_total: float) -> tuple[EigBound | None, dict]:
+    """Steps 1-4 of :func:`lanczos_lambda_max` for one Ritz block ``Xe``."""
+    n = A.shape[0]
+    X, _ = np.linalg.qr(Xe)
+    if X.shape[1] > 1:
+        # Rayleigh-Ritz in the block; keep the top Ritz vector and those that converged (an
+        # unconverged one would only inflate the block residual r)
+        T0 = X.T @ (A @ X)
+        w0, S0 = np.linalg.eigh(0.5 * (T0 + T0.T))
+        Y = X @ S0[:, ::-1]
+        res = np.linalg.norm(A @ Y - Y * w0[::-1], axis=0)
+        keep = res <= max(res[0], 1e-6 * abs(w0[-1]))
+        keep[0] = True
+        X, _ = np.linalg.qr(Y[:, keep])
+    p = X.shape[1]
+    AX = A @ X
+    Theta = X.T @ AX
+    Theta = 0.5 * (Theta + Theta.T)
+    ev, S = np.linalg.eigh(Theta)
+    y = X @ S[:, -1]
+    rho, rnd, _ = _rayleigh(A, y, row_nnz)
+    absX = np.abs(X)
+    g = _gamma(row_nnz + n + p + 2)
+    # rounding of Theta (entries of X^T A X) and of its eigenvalue, and of R = A X - X Theta
+    theta_err = 2 * g * float(np.linalg.norm(absX.T @ (absA @ absX))) + 4 * p * _U * float(np.max(np.abs(ev)))
+    R = AX - X @ Theta
+    r = float(np.linalg.norm(R))
+    r_err = 2 * g * float(np.linalg.norm(absA @ absX + absX @ np.abs(Theta)))
+    orth = float(np.linalg.norm(X.T @ X - np.eye(p)))
+    theta_up = float(ev[-1]) + theta_err + 4 * orth * scale
+    r_up = r * (1 + 4 * g) + r_err + 4 * orth * scale
+    looks = max(1, kmax // 10 + 1)
+    pad = 64 * kmax * _U * scale
+    target = max(target_rtol * abs(rho), 4 * rnd)
+    hi, bh, k, eps, xi = _deflated_lanczos(A, X, theta_up, r_up, delta / looks, rng, kmax, 10, target,
+                                           pad)
+    info = {"theta": theta_up, "r": r_up, "beta_hat": bh, "steps": k, "eps": eps, "xi": xi,
+            "block": p, "source": source, "seed_entropy": ss.entropy, "rayleigh": rho, "rounding": rnd}
+    if not (bh < theta_up) or not math.isfinite(hi):
+        return None, info
+    lo = rho - rnd
+    detail = (f"lo: Rayleigh quotient of the top Ritz vector of a {p}-vector {source} block (rounding "
+              f"{rnd:.1e}; proven); hi = lambda_max([[theta, r], [r, beta_hat]]) with theta = "
+              f"{theta_up:.15g}, block residual r = {r_up:.2e} (proven, given beta <= beta_hat) and "
+              f"beta_hat = {bh:.10g} >= lambda_max of L_M compressed to the complement of the block, "
+              f"which holds with probability >= 1 - {delta_total:.0e} over a random start (Lanczos gap "
+              f"guard, {k} steps, Kuczynski-Wozniakowski eps = {eps:.2e}, seed entropy {ss.entropy}); the "
+              f"guard proves the gap theta - beta_hat = {theta_up - bh:.3g} > 0")
+    return EigBound(rho, lo, max(hi, rho), "rayleigh+lanczos-gap", detail), info
 
 
 # ==================================================================== the Network
@@ -283,10 +675,13 @@ class Network:
               origin: Network | None = None, removed: tuple[int, ...] = ()) -> Network:
         keep = w != 0
         i, j, w = i[keep], j[keep], w[keep]
-        order = np.lexsort((j, i))
-        return cls(M, _ro(i[order].astype(np.int64)), _ro(j[order].astype(np.int64)),
-                   _ro(w[order].astype(float)), _ro(p.astype(float)), labels, str(name), directed,
-                   origin, removed)
+        i, j = i.astype(np.int64), j.astype(np.int64)
+        key = i * M + j
+        if key.size > 1 and not np.all(key[1:] > key[:-1]):  # not yet in (i, j) order
+            order = np.argsort(key, kind="stable")
+            i, j, w = i[order], j[order], w[order]
+        return cls(M, _ro(i), _ro(j), _ro(w.astype(float)), _ro(p.astype(float)), labels, str(name),
+                   directed, origin, removed)
 
     @classmethod
     def from_edges(cls, M: int, edges: Iterable[Sequence[Any]], pinning: Any, *,
@@ -313,6 +708,10 @@ class Network:
             weight, duplicate edge with different weights, negative or non-finite gain.
         """
         M = cls._check_M(M)
+        fast = _edges_fast(M, edges)
+        if fast is not None:
+            p = cls._pinning_vector(M, pinning)
+            return cls._make(M, fast[0], fast[1], fast[2], p, cls._labels(M, labels), name)
         seen: dict[tuple[int, int], float] = {}
         for e in edges:
             try:
@@ -567,40 +966,54 @@ class Network:
         G.add_weighted_edges_from(self.edges)
         return G
 
+    def _component_labels(self) -> tuple[int, np.ndarray]:
+        """``(count, component index of each agent)`` of the agents' graph (weakly connected
+        components if directed), by ``scipy.sparse.csgraph.connected_components`` (cached)."""
+        def build():
+            from scipy.sparse.csgraph import connected_components
+
+            n, lab = connected_components(self.adjacency_sparse, directed=self.directed,
+                                          connection="weak")
+            return int(n), _ro(lab)
+        return self._cached("components", build)
+
     @property
     def is_connected(self) -> bool:
         """Whether the agents' own graph (without the leader) is connected."""
-        import networkx as nx
-
-        G = self._index_graph()
-        return nx.is_weakly_connected(G) if self.directed else nx.is_connected(G)
+        return self._component_labels()[0] == 1
 
     def components(self) -> tuple[tuple[int, ...], ...]:
         """Connected components of the agents' graph, as sorted tuples of labels."""
-        import networkx as nx
-
-        G = self._index_graph()
-        comps = nx.weakly_connected_components(G) if self.directed else nx.connected_components(G)
-        out = [tuple(sorted(self.labels[k] for k in c)) for c in comps]
+        n, lab = self._component_labels()
+        labels = np.asarray(self.labels)
+        out = [tuple(sorted(labels[lab == c].tolist())) for c in range(n)]
         return tuple(sorted(out))
 
     def unreachable(self) -> tuple[int, ...]:
         """Labels of agents with no path to a pinned agent (for a directed network: no path
-        along ``a_ij > 0`` arcs, i.e. the leader's information never arrives)."""
-        import networkx as nx
+        along ``a_ij > 0`` arcs, i.e. the leader's information never arrives).
 
-        G = self._index_graph()
-        pinned = set(self.pinned)
-        if self.directed:
-            reach = set(pinned)
-            for v in pinned:
-                reach |= nx.ancestors(G, v)
-        else:
-            reach = set()
-            for c in nx.connected_components(G):
-                if c & pinned:
-                    reach |= c
-        return tuple(sorted(self.labels[k] for k in range(self.M) if k not in reach))
+        Undirected: the agents whose connected component (``scipy.sparse.csgraph``) holds no
+        pinned agent; linear in the number of edges, cached.
+        """
+        def build():
+            if self.directed:
+                import networkx as nx
+
+                G = self._index_graph()
+                pinned = set(self.pinned)
+                reach = set(pinned)
+                for v in pinned:
+                    reach |= nx.ancestors(G, v)
+                bad = np.array([k for k in range(self.M) if k not in reach], dtype=np.int64)
+            else:
+                n, lab = self._component_labels()
+                ok = np.zeros(n, dtype=bool)
+                ok[lab[self._p > 0]] = True
+                bad = np.flatnonzero(~ok[lab])
+            labels = np.asarray(self.labels)
+            return tuple(sorted(int(x) for x in labels[bad]))
+        return self._cached("unreachable", build)
 
     def violations(self) -> tuple[str, ...]:
         """Every violation of Assumption 1, one sentence each (empty when it holds)."""
@@ -633,14 +1046,14 @@ class Network:
         equivalent to ``L_M = L_M^T > 0`` (module docstring). The message names the agents
         (by label) that break it.
         """
-        v = self.violations()
+        v = self._cached("violations", self.violations)
         if v:
             raise AssumptionError("Assumption 1 violated: " + "; ".join(v))
         return self
 
     def is_valid(self) -> bool:
         """``True`` iff Assumption 1 holds."""
-        return not self.violations()
+        return not self._cached("violations", self.violations)
 
     def index_of(self, label: int) -> int:
         """Index of the agent with this label."""
@@ -844,87 +1257,64 @@ class Network:
         """``max_i (2 deg_i + p_i)``, an upper bound of ``lambda_max(L_M)`` (Gershgorin)."""
         return float(np.max(2 * self.degree + self._p))
 
-    def lambda_max(self, method: str = "auto") -> EigBound:
-        """Certified bracket of the largest eigenvalue of ``L_M``.
+    def lambda_max(self, method: str = "auto", *, delta: float = LANCZOS_DELTA,
+                   seed: Any = None) -> EigBound:
+        """Bracket ``lo <= lambda_max(L_M) <= hi`` of the largest eigenvalue of ``L_M`` (cached).
 
-        Lower side: the Rayleigh quotient of the computed eigenvector (minus its rounding
-        bound) — every Rayleigh quotient is ``<= lambda_max``. Upper side: a floating-point
-        Cholesky (dense) or symmetric LDL^T (sparse, SuperLU) of ``sigma I - L_M`` with
-        ``sigma`` slightly above the estimate, with a rounding-error bound ``err``
-        (:func:`_psd_lower_bound`), proves ``lambda_max <= sigma + err``. If the factorization
-        fails, the Gershgorin bound ``max_i (2 deg_i + p_i)`` is used and the method says so.
-        The Ritz residual ``r = ||L_M x - rho x||`` is reported (an eigenvalue lies in
-        ``[rho - r, rho + r]``).
+        Lower side (every method): the Rayleigh quotient of a computed eigenvector minus its
+        rounding bound — every Rayleigh quotient is ``<= lambda_max`` — proven.
+
+        Upper side, by ``method`` (the returned :attr:`EigBound.method` names what was used):
+
+        ``"dense"`` -> ``"rayleigh+cholesky"``; ``"ldl"`` (alias ``"sparse"``) ->
+        ``"rayleigh+ldl"``
+            A floating-point Cholesky (dense) or symmetric LDL^T (SuperLU) of
+            ``sigma I - L_M`` with ``sigma`` slightly above the estimate, with a rounding-error
+            bound ``err`` (:func:`_psd_lower_bound`), proves ``lambda_max <= sigma + err``
+            (deterministic). The sparse factorization's fill-in can make it slow and large
+            for big, well-connected graphs.
+        ``"lanczos"`` -> ``"rayleigh+lanczos-gap"``
+            :func:`lanczos_lambda_max`: a proven block bound ``lambda_max <= theta + r^2 /
+            (theta - beta)`` from the residual of a 2-vector Ritz block, with ``beta`` (the
+            top of the spectrum on the complement of the block) bounded by a randomized
+            Lanczos gap guard that holds with probability ``>= 1 - delta`` over its random
+            start (not a deterministic proof). Linear time and memory in the edges.
+        Fallbacks
+            If the guard cannot separate the top of the spectrum, the LDL^T route is used
+            for ``M <= 10000`` (``"rayleigh+ldl"``, the detail says why), else the
+            Gershgorin bound ``max_i (2 deg_i + p_i)`` (``"rayleigh+gershgorin"``, proven,
+            loose). If a factorization cannot certify, Gershgorin is used too.
 
         Parameters
         ----------
-        method : {"auto", "dense", "sparse"}
-            ``"auto"``: dense up to M = 1000, then sparse (eigsh + SuperLU, memory linear in
-            M for sparse graphs up to the fill of the factorization).
+        method : {"auto", "dense", "ldl", "sparse", "lanczos"}
+            ``"auto"``: dense up to M = 200, LDL^T up to M = 2000, Lanczos above.
+        delta : float
+            Failure probability of the Lanczos gap guard (``"lanczos"`` only).
+        seed : int, optional
+            Seed of the guard's random start (default: fresh entropy, recorded in ``detail``).
         """
-        return self._cached(f"lmax:{method}", lambda: self._extreme(True, method))
+        if method not in _LMAX_METHODS:
+            raise ArgumentError(f"method must be one of {', '.join(_LMAX_METHODS)}, got {method!r}")
+        return self._cached(f"lmax:{method}:{delta}:{seed}",
+                            lambda: self._extreme(True, method, delta=delta, seed=seed))
 
     def lambda_min(self, method: str = "auto") -> EigBound:
         """Certified bracket of the smallest eigenvalue of ``L_M`` (see :meth:`lambda_max`).
 
         Upper side: a Rayleigh quotient. Lower side: a Cholesky / LDL^T of
         ``L_M - sigma I`` with ``sigma`` slightly below the estimate proves
-        ``lambda_min >= sigma - err``. ``lo > 0`` proves ``L_M > 0``.
+        ``lambda_min >= sigma - err``. ``lo > 0`` proves ``L_M > 0``. ``method`` is
+        ``"auto"``, ``"dense"`` or ``"ldl"`` / ``"sparse"``.
         """
+        if method not in ("auto", "dense", "sparse", "ldl"):
+            raise ArgumentError(f"method must be 'auto', 'dense', 'ldl' or 'sparse', got {method!r}")
         return self._cached(f"lmin:{method}", lambda: self._extreme(False, method))
 
-    def _extreme(self, top: bool, method: str) -> EigBound:
+    def _extreme(self, top: bool, method: str, delta: float = LANCZOS_DELTA, seed: Any = None) -> EigBound:
         self._require_symmetric("lambda_max()/lambda_min()")
-        if method not in ("auto", "dense", "sparse"):
-            raise ArgumentError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
-        dense = method == "dense" or (method == "auto" and self.M <= DENSE_BOUND_MAX)
-        A = self.LM_sparse
-        n = self.M
-        row_nnz = int(np.max(np.diff(A.indptr))) if n else 1
-        scale = float(np.max(abs(A) @ np.ones(n)))  # ||L_M||_inf >= ||L_M||_2
-        if dense or n <= 2:
-            Ad = A.toarray()
-            lam, V = np.linalg.eigh(Ad)
-            x = V[:, -1] if top else V[:, 0]
-            kind = "cholesky"
-        else:
-            Ad = None
-            kind = "ldl"
-            if top:
-                _, X = spla.eigsh(A, k=1, which="LA", tol=1e-14, ncv=min(n, 40))
-            else:
-                try:
-                    _, X = spla.eigsh(A, k=1, sigma=-1e-3 * scale, which="LM", tol=1e-14)
-                except (RuntimeError, spla.ArpackNoConvergence):
-                    _, X = spla.eigsh(A, k=1, which="SA", tol=1e-12, maxiter=20 * n)
-            x = X[:, 0]
-        rho, rnd, r = _rayleigh(A, x, row_nnz)
-        eye = sps.identity(n, format="csr")
-        tau = max(1e-10 * max(abs(rho), scale * 1e-6), 4 * r, 64 * n * _EPS * scale)
-        detail_r = f"Ritz residual {r:.2e}"
-        for _ in range(4):
-            sigma = rho + tau if top else rho - tau
-            S = (sigma * eye - A) if top else (A - sigma * eye)
-            ok, piv, err = _psd_lower_bound(S.toarray() if Ad is not None else S, Ad is not None)
-            if ok and err < tau:
-                if top:
-                    return EigBound(rho, rho - rnd, sigma + err, f"rayleigh+{kind}",
-                                    f"lo: Rayleigh quotient (rounding {rnd:.1e}); hi: {kind} of "
-                                    f"sigma I - L_M with sigma = {sigma:.12g}, min pivot {piv:.3g}, "
-                                    f"rounding bound {err:.1e}; {detail_r}")
-                return EigBound(rho, sigma - err, rho + rnd, f"rayleigh+{kind}",
-                                f"hi: Rayleigh quotient (rounding {rnd:.1e}); lo: {kind} of "
-                                f"L_M - sigma I with sigma = {sigma:.12g}, min pivot {piv:.3g}, "
-                                f"rounding bound {err:.1e}; {detail_r}")
-            tau *= 1e3
-        if top:
-            g = self.gershgorin_max()
-            return EigBound(rho, rho - rnd, max(g, rho), "rayleigh+gershgorin",
-                            f"factorization could not certify; hi from Gershgorin max_i(2 deg_i + p_i); "
-                            f"{detail_r}")
-        return EigBound(rho, 0.0, rho + rnd, "rayleigh+structural",
-                        "factorization could not certify; lo = 0 because L_M is a sum of PSD terms "
-                        f"(non-negative weights and gains); {detail_r}")
+        return extreme_bound(self.LM_sparse, top, method, delta=delta, seed=seed,
+                             gershgorin=self.gershgorin_max() if top else None)
 
     def cholesky(self) -> tuple[bool, float]:
         """Plain Cholesky (dense, M <= 1000) or symmetric LDL^T (sparse) of ``L_M``:

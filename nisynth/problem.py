@@ -9,6 +9,8 @@ A problem file has one table per concern; every table is optional except ``[cont
     [analysis]     k | k_fraction, velocity
     [uncertainty]  family and parameter box  (parsed by nisynth.analysis.uncertainty)
     [formation] [reference] [agents] [[events]] [simulation]   (parsed by nisynth.sim)
+    [requirements] what a synthesized controller must meet  (parsed by nisynth.synthesis)
+    [campaign]     scenario sweeps: grid / seeded random  (parsed by nisynth.campaigns)
 
 Unknown tables and keys, and bad values, raise :class:`nisynth.errors.ProblemError` naming the
 file, the table and the key. Only this module (with ``report.py`` and ``cli.py``) touches files.
@@ -30,7 +32,8 @@ __all__ = ["Problem", "load_problem", "parse_problem", "controller_from_dict", "
 #: sections read by the simulator's parser (nisynth.sim.scenario_from_dict)
 SIM_SECTIONS = ("formation", "reference", "agents", "events", "simulation")
 #: every section a problem file may have
-SECTIONS = ("problem", "controller", "certify", "network", "analysis", "uncertainty") + SIM_SECTIONS
+SECTIONS = ("problem", "controller", "certify", "network", "analysis", "uncertainty", *SIM_SECTIONS,
+            "requirements", "campaign")
 
 _CERT_PROPS = ("ni", "sni", "ssni", "lossless")
 _CERT_METHODS = ("auto", "exact", "lmi", "spectral")
@@ -70,8 +73,12 @@ class Problem:
         An uncertainty family (``nisynth.analysis.uncertainty``).
     scenario : object or None
         The simulation scenario (``nisynth.sim.Scenario``) when simulation tables exist.
+    requirements : object or None
+        Synthesis requirements (``nisynth.synthesis.Requirements``) from ``[requirements]``.
     raw : dict
         The parsed TOML document.
+    campaign : nisynth.campaigns.Sweep or None
+        The scenario sweep of a ``[campaign]`` section.
     """
 
     name: str
@@ -84,6 +91,8 @@ class Problem:
     uncertainty: Any = None
     scenario: Any = None
     raw: dict = field(default_factory=dict, repr=False)
+    requirements: Any = None
+    campaign: Any = None
 
     @property
     def stages(self) -> tuple[str, ...]:
@@ -91,6 +100,8 @@ class Problem:
         st = ["certify"]
         if self.network is not None:
             st += ["analyse", "prove"]
+        if getattr(self, "requirements", None) is not None:
+            st.append("synthesize")
         if self.scenario is not None:
             st.append("simulate")
         return tuple(st)
@@ -253,9 +264,22 @@ def parse_problem(doc: dict, *, path: str | Path | None = None) -> Problem:
         from .sim import scenario_from_dict
 
         scenario = scenario_from_dict(doc, controller=controller, network=network, file=file)
+    campaign = None
+    if "campaign" in doc:
+        from .campaigns.sweep import sweep_from_dict
+
+        campaign = sweep_from_dict(doc["campaign"], file=file)
+    requirements = None
+    if "requirements" in doc:
+        from .synthesis.requirements import requirements_from_dict
+
+        requirements = requirements_from_dict(doc["requirements"], file=file, network=network,
+                                              uncertainty=uncertainty, reference=controller,
+                                              scenario=scenario)
     name = str(meta.get("name") or (Path(file).stem if file else "problem"))
     return Problem(name, str(meta.get("description", "")), Path(file) if file else None, controller,
-                   cert, network, analysis, uncertainty, scenario, doc)
+                   cert, network, analysis, uncertainty, scenario, doc, requirements=requirements,
+                   campaign=campaign)
 
 
 def load_problem(path: str | Path) -> Problem:

@@ -14,7 +14,8 @@ from .certify import certify
 from .certify.certificate import to_jsonable
 
 __all__ = ["certify_stage", "certify_problem_stage", "kstar_stage", "analyse_stage", "prove_stage",
-           "simulate_stage", "run_stage", "operating_gain", "default_problem_files", "PROBLEMS_DIR"]
+           "simulate_stage", "synthesize_stage", "run_stage", "operating_gain", "default_problem_files",
+           "PROBLEMS_DIR"]
 
 #: the shipped problem files (a checkout's ``problems/`` folder)
 PROBLEMS_DIR = Path(__file__).resolve().parent.parent / "problems"
@@ -287,8 +288,54 @@ def _im_plot(C: Any, certs: list) -> Any:
     return fig
 
 
+# ------------------------------------------------------------------------------ synthesis
+def synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> dict:
+    """Synthesize a certified SNI controller from the problem's ``[requirements]``."""
+    from .errors import ProblemError
+    from .synthesis import synthesize
+
+    if getattr(prob, "requirements", None) is None:
+        raise ProblemError("nothing to synthesize: the problem has no [requirements] section",
+                           file=str(prob.path), section="requirements")
+    des = synthesize(prob.requirements, progress=progress)
+    summary = [{"quantity": "synthesis status", "value": des.status, "method": des.reason}]
+    if des.controller is not None:
+        summary += [{"quantity": f"synthesized C(s) SNI ({c.method})", "value": c.verdict, "method": _how(c)}
+                    for c in des.certificates]
+        summary.append({"quantity": "k* of the synthesized controller", "value": des.kstar,
+                        "method": "exact (Arb root isolation + exact Routh), worst over the networks served"})
+        if des.reference.get("kstar") is not None:
+            summary.append({"quantity": "k* of the reference controller", "value": des.reference["kstar"],
+                            "method": "exact, same networks"})
+        summary.append({"quantity": "SNI strictness sigma", "value": des.strictness.value,
+                        "method": "grid-free minimum (nisynth.synthesis.requirements.strictness)"})
+        if des.robust is not None:
+            summary.append({"quantity": "robust k* over the family", "value": des.robust.value,
+                            "method": des.robustness_basis})
+    figures = {}
+    if des.history:
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 3.2))
+        for st in sorted({h["start"] for h in des.history}):
+            ys = [h["objective"] for h in des.history if h["start"] == st]
+            ax.plot(ys, lw=1, label=f"start {st}")
+        ax.set_xlabel("IPOPT iteration (all rounds)")
+        ax.set_ylabel(des.objective)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        figures["history"] = (fig, "Objective per iteration of every start")
+        if out is not None:
+            from pathlib import Path as _P
+
+            _P(out).mkdir(parents=True, exist_ok=True)
+            fig.savefig(_P(out) / f"{prob.name}-synthesis.png", dpi=110, bbox_inches="tight")
+    return {"result": des, "json": des.to_dict(), "text": des.explain(), "summary": summary,
+            "figures": figures}
+
+
 _STAGES = {"certify": certify_problem_stage, "analyse": analyse_stage, "prove": prove_stage,
-           "simulate": simulate_stage, "kstar": kstar_stage}
+           "simulate": simulate_stage, "kstar": kstar_stage, "synthesize": synthesize_stage}
 
 
 def run_stage(stage: str, prob: Any) -> dict:

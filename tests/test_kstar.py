@@ -335,3 +335,45 @@ def test_network_assumption_violation_raises():
     net = network.Network.from_edges(4, [(0, 1), (2, 3)], pinning={0: 1.0})
     with pytest.raises(AssumptionError):
         kstar(SEED_C, net)
+
+
+# ------------------------------------------------------------------- large M: Lanczos bracket
+def _ring_chords_lm(M, seed):
+    import scipy.sparse as sps
+
+    rng = np.random.default_rng(seed)
+    i = np.arange(M)
+    e = np.vstack([np.stack([i, (i + 1) % M], 1), np.stack([i, (i + 2) % M], 1),
+                   rng.integers(0, M, (M // 10, 2))])
+    e = e[e[:, 0] != e[:, 1]]
+    A = sps.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(M, M)).tocsr()
+    A = ((A + A.T) > 0).astype(float)
+    L = sps.diags(np.asarray(A.sum(axis=1)).ravel()) - A
+    return (L + sps.diags(np.where(np.arange(M) == 0, 1.0, 0.0))).tocsr()
+
+
+def test_large_sparse_lm_uses_lanczos_bracket_and_contains_truth():
+    import scipy.sparse as sps
+
+    LM = _ring_chords_lm(2100, 11)
+    lam_true = np.linalg.eigvalsh(LM.toarray())[-1]  # independent dense computation
+    gm_ref = 7.725769296 * np.linalg.eigvalsh(PATH_LM)[-1]  # GM of the seed loop (path reference)
+    k_true = gm_ref / lam_true
+    ks = kstar(SEED_C, LM)  # sparse array input
+    assert ks.details["lambda_method"] == "rayleigh+lanczos-gap"
+    assert "lanczos-gap" in ks.method and "randomized gap guard" in ks.method
+    assert "probability >= 1 - 1e-10" in ks.details["lambda_detail"]
+    lo, hi = ks.details["lambda_bracket"]
+    assert lo <= lam_true <= hi
+    assert ks.bracket[0] <= k_true * (1 + 1e-9) and k_true * (1 - 1e-9) <= ks.bracket[1]
+    assert ks.bracket[1] / ks.bracket[0] - 1 < 1e-8
+    if network is None:
+        return
+    # the same L_M as a Network: kstar reuses the Network's cached bracket
+    net = network.Network.from_adjacency(-(LM - sps.diags(LM.diagonal())), pinning={0: 1.0})
+    assert abs(net.LM_sparse - LM).max() == 0
+    eb = net.lambda_max()
+    kn = kstar(SEED_C, net)
+    assert kn.details["lambda_bracket"] == [eb.lo, eb.hi] and kn.mode == eb.value
+    assert eb.lo <= lam_true <= eb.hi and eb.method == "rayleigh+lanczos-gap"
+    assert kn.bracket[0] <= kn.gain_margin / lam_true <= kn.bracket[1]

@@ -242,6 +242,10 @@ def test_lambda_max_bracket_random_geometric_graph():
     assert b.hi <= net.gershgorin_max()
     m = net.lambda_min(method="sparse")
     assert m.lo <= ev[0] <= m.hi and m.lo > 0
+    # the Lanczos bracket on the same network contains the same dense value
+    lz = net.lambda_max(method="lanczos", seed=2)
+    assert lz.method == "rayleigh+lanczos-gap" and lz.lo <= ev[-1] <= lz.hi
+    assert lz.hi / lz.lo - 1 < 1e-9
 
 
 def test_dense_brackets_and_singular_lmin():
@@ -333,3 +337,172 @@ def test_repair_pins_the_agents_closest_to_the_lost_pinned_agent():
     assert joined.is_valid() and len(joined.edges) == 3 and len(log) == 3
     assert "edges alone cannot restore" in log[0] and "pinned agent 1" in log[1]
     assert "added edge (3, 1)" in log[2]
+
+
+# ------------------------------------------------------------ Lanczos bracket (large M)
+def _geometric(M: int, seed: int) -> Network:
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(seed)
+    pts = rng.random((M, 2))
+    pairs = cKDTree(pts).query_pairs(np.sqrt(8.0 / (np.pi * M)), output_type="ndarray")
+    order = np.argsort(pts[:, 0])
+    e = np.vstack([pairs, np.stack([order[:-1], order[1:]], axis=1)])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    w = rng.uniform(0.5, 2.0, len(e))
+    return Network.from_edges(M, np.column_stack([e, w]), {0: 1.0, M // 2: 0.5})
+
+
+def _ring_chords(M: int, seed: int) -> Network:
+    rng = np.random.default_rng(seed)
+    i = np.arange(M)
+    e = [np.stack([i, (i + 1) % M], 1), np.stack([i, (i + 2) % M], 1), rng.integers(0, M, (M // 10, 2))]
+    e = np.vstack(e)
+    e = e[e[:, 0] != e[:, 1]]
+    return Network.from_edges(M, e, {0: 1.0})
+
+
+@pytest.mark.parametrize("make,M", [(_geometric, 2000), (_ring_chords, 2000)])
+def test_lanczos_bracket_contains_eigvalsh(make, M):
+    net = make(M, M)
+    top = np.linalg.eigvalsh(net.LM)[-1]  # independent dense computation
+    b = net.lambda_max(method="lanczos", seed=1)
+    assert b.method == "rayleigh+lanczos-gap"
+    assert "probability >= 1 - 1e-10" in b.detail and "seed entropy 1" in b.detail
+    assert b.lo <= top <= b.hi
+    assert b.hi / b.lo - 1 < 1e-9
+    assert b.hi < net.gershgorin_max()
+    assert net.lambda_max(method="lanczos", seed=1) is b  # cached: one eigen-solve per network
+
+
+@pytest.mark.parametrize("make", [_geometric, _ring_chords])
+def test_auto_method_by_size(make):
+    # M <= LDL_AUTO_MAX: the deterministic LDL^T proof; above: the Lanczos bracket
+    assert make(1500, 3).lambda_max().method == "rayleigh+ldl"
+    big = make(5000, 4)
+    b = big.lambda_max()
+    assert b.method == "rayleigh+lanczos-gap" and b.lo <= b.value <= b.hi
+    assert big.lambda_max() is b
+
+
+def test_kw_eps_solves_the_failure_bound():
+    from nisynth.network import _kw_eps
+
+    n, k, delta = 10_000, 120, 1e-10
+    eps = _kw_eps(n, k, delta)
+    assert math.isclose(1.648 * math.sqrt(n) * math.exp(-math.sqrt(eps) * (2 * k - 3)), delta, rel_tol=1e-12)
+    assert _kw_eps(n, 1, delta) == math.inf
+
+
+def test_block_bound_is_the_top_of_the_two_by_two_matrix():
+    from nisynth.network import _two_by_two
+
+    for theta, r, beta in [(5.0, 0.1, 4.0), (5.0, 0.0, 6.0), (2.0, 1e-8, 1.0)]:
+        assert math.isclose(_two_by_two(theta, r, beta),
+                            np.linalg.eigvalsh([[theta, r], [r, beta]])[-1], rel_tol=1e-14)
+
+
+def test_lanczos_guard_rejects_a_block_that_misses_the_top_eigenvector(monkeypatch):
+    """An eigensolver that returns the 2nd and 3rd eigenvectors (Ritz values with tiny
+    residuals, but not the largest): the residual bound alone would claim hi ~ lambda_2 < lambda_1.
+    The gap guard must see lambda_1 in the complement and refuse; lambda_max falls back."""
+    import nisynth.network as nw
+
+    net = _ring_chords(700, 7)
+    lam, V = np.linalg.eigh(net.LM)
+
+    def wrong_eigsh(A, k=1, **kw):
+        return lam[-1 - k:-1], V[:, -1 - k:-1].copy()
+
+    monkeypatch.setattr(nw.spla, "eigsh", wrong_eigsh)
+    monkeypatch.setattr(nw, "_lanczos_ritz", lambda A, p, rng, tol: wrong_eigsh(A, p)[1])
+    eb, info = nw.lanczos_lambda_max(net.LM_sparse, seed=3)
+    assert eb is None
+    assert info["theta"] < lam[-1] <= info["beta_hat"]  # the guard saw the missed eigenvalue
+    monkeypatch.undo()
+    b = net.lambda_max(method="lanczos", seed=3)
+    assert b.lo <= lam[-1] <= b.hi
+
+
+def test_lanczos_guard_unresolved_cluster_falls_back_to_ldl():
+    # a path: the top eigenvalues 2 - 2cos(...) crowd together near 4 (relative gaps ~ 1e-6),
+    # far below the guard's resolution, so it cannot prove a gap and the LDL^T proof is used
+    net = Network.path(1500, {0: 1.0})
+    b = net.lambda_max(method="lanczos", seed=0)
+    assert b.method == "rayleigh+ldl" and "lanczos guard unresolved" in b.detail
+    top = max(2 - 2 * np.cos((2 * np.arange(1, 1501) - 1) * np.pi / 3001))  # ni-theory 6(a)
+    assert b.lo <= top <= b.hi
+
+
+def test_lanczos_near_degenerate_top_pair():
+    # two identical heavy stars far apart on a long ring: lambda_1 and lambda_2 agree to ~1e-12
+    M = 700
+    e = [(i, (i + 1) % M, 1.0) for i in range(M)]
+    for hub in (100, 450):
+        e += [(hub, hub + d, 3.0) for d in range(2, 30)]
+    net = Network.from_edges(M, e, {0: 1.0, 350: 1.0})
+    ev = np.linalg.eigvalsh(net.LM)
+    assert ev[-1] - ev[-2] < 1e-6 * ev[-1]
+    b = net.lambda_max(method="lanczos", seed=5)
+    assert b.lo <= ev[-1] <= b.hi and b.hi / b.lo - 1 < 1e-9
+
+
+def test_lambda_max_method_argument_checked():
+    with pytest.raises(Exception, match="method must be one of"):
+        hexagon().lambda_max(method="arnoldi")
+
+
+# ------------------------------------------------------------ large-M structure
+def test_array_edges_match_list_edges_and_errors_still_name_the_edge():
+    rng = np.random.default_rng(0)
+    e = rng.integers(0, 50, (200, 2))
+    e = e[e[:, 0] != e[:, 1]]
+    w = rng.uniform(0.1, 3.0, len(e))
+    key = {}
+    for (a, b), x in zip(e, w):
+        key.setdefault((min(a, b), max(a, b)), x)
+    rows = [(a, b, x) for (a, b), x in key.items()]
+    slow = Network.from_edges(50, rows, {0: 1.0})
+    fast = Network.from_edges(50, np.array(rows), {0: 1.0})
+    assert fast == slow
+    with pytest.raises(NetworkError, match=r"edge \(1, 2\) has negative weight -0\.5"):
+        Network.from_edges(3, np.array([[0, 1, 1.0], [1, 2, -0.5]]), {0: 1.0})
+    with pytest.raises(NetworkError, match=r"edge \(2, 2\) is a self-loop"):
+        Network.from_edges(3, np.array([[0, 1], [2, 2]]), {0: 1.0})
+    with pytest.raises(NetworkError, match=r"given twice with different weights"):
+        Network.from_edges(3, np.array([[0, 1, 1.0], [1, 0, 2.0]]), {0: 1.0})
+    with pytest.raises(NetworkError, match="must be a real number"):
+        Network.from_edges(3, [(0, 1, True)], {0: 1.0})
+
+
+def test_unreachable_matches_networkx_components():
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        M = 300
+        G = nx.gnm_random_graph(M, 200, seed=int(rng.integers(1 << 30)))
+        pins = {int(k): 1.0 for k in rng.choice(M, 3, replace=False)}
+        net = Network.from_networkx(G, pins)
+        reach = set()
+        for c in nx.connected_components(G):
+            if c & set(pins):
+                reach |= c
+        assert net.unreachable() == tuple(sorted(set(range(M)) - reach))
+        assert net.is_connected == nx.is_connected(G)
+        assert net.components() == tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
+
+
+def test_large_pinned_ring_closed_form_and_large_path_gershgorin_fallback():
+    # ring of 30000 agents pinned at one agent with gain p: the top mode is localized at the
+    # pinned agent, x_n = z^|n| with z - 1/z = p, so lambda_max = 2 + sqrt(p^2 + 4) (up to
+    # exp(-15000 ln|1/z|) from the finite ring) — beyond the dense and LDL^T ranges
+    ring = Network.ring(30000, {0: 1.0})
+    b = ring.lambda_max()
+    assert b.method == "rayleigh+lanczos-gap"
+    assert b.lo <= 2 + math.sqrt(5) <= b.hi and b.hi - b.lo < 1e-9
+    # a long path: its top eigenvalues crowd below 4 and no gap can be shown; above the LDL^T
+    # fallback size the proven (loose) Gershgorin bound is reported, never a tighter claim
+    path = Network.path(12000, {0: 1.0})
+    bp = path.lambda_max()
+    assert bp.method == "rayleigh+gershgorin" and "unresolved" in bp.detail
+    top = 2 - 2 * math.cos((2 * 12000 - 1) * math.pi / (2 * 12000 + 1))  # ni-theory 6(a)
+    assert bp.lo <= top <= bp.hi == 4.0

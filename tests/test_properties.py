@@ -137,7 +137,7 @@ def test_holds_rate_on_generated_ni_systems():
     r_mimo, f_mimo = _rate(mimo, "sni")
     print(f"holds rate: SISO {r_siso:.3f} (200 systems), MIMO {r_mimo:.3f} (20 systems)")
     assert f_siso == 0 and f_mimo == 0
-    assert r_siso >= 0.99 and r_mimo >= 0.95
+    assert r_siso >= 0.99 and r_mimo >= 0.99
 
 
 @pytest.mark.parametrize("prop", ["ni", "sni"])

@@ -20,7 +20,13 @@ Homogeneous SISO case (``agents=None``, ``gains=None``, SISO ``C``)
     root count in the right half plane is constant, so one exact Routh test (rational arithmetic)
     at a rational gain strictly inside each interval decides the whole interval. Then
     ``k* = GM / lambda_max(L_M)`` where ``GM`` ends the stable interval of ``S`` starting at 0,
-    with the certified ``lambda_max`` bracket giving the ``k*`` bracket.
+    with the ``lambda_max`` bracket giving the ``k*`` bracket. Which certificate bounds
+    ``lambda_max`` from above is named in ``KStar.method`` and ``details["lambda_method"]``:
+    a deterministic Cholesky / LDL^T proof for small and mid-sized networks, and for large
+    ones the Lanczos bracket of :func:`nisynth.network.lanczos_lambda_max`, whose upper end
+    rests on a randomized gap guard (probability ``>= 1 - delta`` over its random start,
+    ``details["lambda_detail"]``); its lower end, hence the upper end of the k* bracket, is
+    always proven.
 
 Heterogeneous case (``agents=[...]``, per-agent ``gains``, or MIMO ``C``)
     The loop no longer decouples. The closed-loop state matrix is affine in k,
@@ -61,6 +67,8 @@ __all__ = [
 
 #: networks up to this size get a dense eigen-decomposition of L_M (all eigenvalues)
 DENSE_EIG_MAX = 3000
+#: a sparse L_M up to this size gets the dense lambda_max bracket (above: no densification)
+_DENSE_LAM_MAX = 1000
 _EPS = float(np.finfo(float).eps)
 _PREC = 160  # bits of the Arb computations
 
@@ -90,6 +98,7 @@ class LMView:
     lam: tuple[float, float, float, str]
     network: Any = None
     _cache: dict = field(default_factory=dict, repr=False)
+    lam_detail: str = ""
 
     def eigenvalues(self) -> np.ndarray | None:
         """All eigenvalues (ascending) when affordable, else ``None``."""
@@ -97,8 +106,8 @@ class LMView:
             ev = None
             if self.network is not None and hasattr(self.network, "eigenvalues") and self.M <= DENSE_EIG_MAX:
                 ev = np.sort(np.asarray(self.network.eigenvalues(), dtype=float))
-            elif self.LM is not None:
-                ev = np.linalg.eigvalsh(self.LM)
+            elif self.LM is not None or self.M <= DENSE_EIG_MAX:
+                ev = np.linalg.eigvalsh(self.dense())
             self._cache["eig"] = None if ev is None else _ro(ev)
         return self._cache["eig"]
 
@@ -138,31 +147,23 @@ def _lam_dense(LM: np.ndarray) -> tuple[float, float, float, str]:
     return theta, lo, hi, "dense eigh + residual (lower) + Cholesky of hi*I - L_M (upper)"
 
 
-def _lam_sparse(S: Any) -> tuple[float, float, float, str]:
-    """``lambda_max`` of a large sparse symmetric matrix with a certified bracket (eigsh for the
-    estimate; residual lower bound; upper bound by the inertia of ``hi I - L_M`` from a sparse
-    LDL^T-type factorization without off-diagonal pivoting; Gershgorin as a fallback)."""
-    import scipy.sparse.linalg as spla
+def _lam_sparse(S: Any) -> tuple[float, float, float, str, str]:
+    """``lambda_max`` of a large sparse ``L_M`` given as a matrix, with a bracket.
 
-    n = S.shape[0]
-    vals, vecs = spla.eigsh(S, k=1, which="LA", tol=1e-12)
-    v = vecs[:, 0]
-    theta = float(v @ (S @ v) / (v @ v))
-    r = float(np.linalg.norm(S @ v - theta * v) / np.linalg.norm(v))
-    gersh = float(abs(S).sum(axis=1).max())
-    pad = 4 * 64 * _EPS * gersh
-    lo = theta - r - pad
-    hi = theta + r + 1e3 * pad
-    method = "eigsh + residual (lower) + sparse LDL inertia of hi*I - L_M (upper)"
-    try:
-        lu = spla.splu(sp.csc_matrix(hi * sp.identity(n) - S), permc_spec="MMD_AT_PLUS_A",
-                       diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-        ok = bool(np.all(lu.perm_r == lu.perm_c)) and bool(np.all(lu.U.diagonal() > 0))
-    except Exception:  # noqa: BLE001 - factorization failure means: no certificate
-        ok = False
-    if not ok:
-        hi, method = gersh, "eigsh + residual (lower) + Gershgorin (upper)"
-    return theta, lo, hi, method
+    :func:`nisynth.network.extreme_bound` (``method="auto"``): the sparse LDL^T inertia proof
+    of ``hi I - L_M > 0`` up to ``nisynth.network.LDL_AUTO_MAX`` agents, above that the
+    Lanczos bracket (a proven Rayleigh lower bound and block-residual upper bound whose gap
+    condition is checked by a randomized Lanczos guard, valid with probability
+    ``>= 1 - LANCZOS_DELTA``), falling back to LDL^T or Gershgorin when the guard cannot
+    resolve the gap. ``L_M`` is positive semidefinite here because
+    :func:`_check_array_assumptions` verified non-positive off-diagonal entries and
+    non-negative row sums (diagonal dominance), as the Lanczos guard requires.
+    Returns ``(value, lo, hi, method, detail)``.
+    """
+    from ..network import extreme_bound
+
+    eb = extreme_bound(S, True, "auto")
+    return float(eb.value), float(eb.lo), float(eb.hi), str(eb.method), str(eb.detail)
 
 
 def as_lm(net: Any) -> LMView:
@@ -183,18 +184,19 @@ def as_lm(net: Any) -> LMView:
     if hasattr(type(net), "lambda_max") and hasattr(type(net), "LM_sparse"):
         # a Network (checked on the class: reading .LM would densify a large network)
         if hasattr(net, "check"):
-            net.check()
-        eb = net.lambda_max()
+            net.check()  # Assumption 1 (connected components, cached on the Network)
+        eb = net.lambda_max()  # cached on the Network: one eigen-solve per Network
         lam = (float(eb.value), float(eb.lo), float(eb.hi), str(getattr(eb, "method", "network")))
-        return LMView(int(net.M), None, net.LM_sparse, lam, net)
+        return LMView(int(net.M), None, net.LM_sparse, lam, net, lam_detail=str(getattr(eb, "detail", "")))
     if sp.issparse(net):
         S = sp.csr_matrix(net, dtype=float)
         _check_array_assumptions(S)
         M = S.shape[0]
-        if M <= DENSE_EIG_MAX:
+        if M <= _DENSE_LAM_MAX:
             D = _ro(S.toarray())
             return LMView(M, D, S, _lam_dense(D))
-        return LMView(M, None, S, _lam_sparse(S))
+        *lam, detail = _lam_sparse(S)
+        return LMView(M, None, S, tuple(lam), lam_detail=detail)
     try:
         D = np.array(net, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -523,7 +525,9 @@ class KStar:
         the heterogeneous case).
     method : str
     bracket : (float, float)
-        Certified enclosure of k*.
+        Enclosure of k*: proven, except that in the homogeneous case with
+        ``details["lambda_method"] == "rayleigh+lanczos-gap"`` its lower end holds with the
+        guard's probability (``details["lambda_detail"]``).
     intervals : tuple of (float, float)
         All stable k intervals found (``k*`` ends the first one).
     warnings : tuple of str
@@ -694,11 +698,14 @@ def _kstar_homogeneous(Cs: LTISystem, view: LMView, agent: Any) -> KStar:
                         "for all eigenvalues; only the first k interval is reported")
     agent_txt = "1/s" if agent is None else "given agent"
     details = {"lambda_max": lam, "lambda_bracket": [lam_lo, lam_hi], "lambda_method": lam_method,
+               "lambda_detail": view.lam_detail,
                "scalar_intervals": [list(t) for t in S.intervals],
                "critical_gains": [list(t) for t in S.critical], "gm_bracket": list(S.gm_bracket),
                "agent": agent_txt, "loop_num": [str(c) for c in num], "loop_den": [str(c) for c in den]}
     return KStar(float(value), float(S.omega), float(lam),
-                 "homogeneous-exact (Arb root isolation + exact Routh) / certified lambda_max",
+                 f"homogeneous-exact (Arb root isolation + exact Routh) / lambda_max bracket: {lam_method}"
+                 + (" (its upper end rests on a randomized gap guard: see details['lambda_detail'])"
+                    if "lanczos-gap" in lam_method else ""),
                  (float(bracket[0]), float(bracket[1])), intervals, tuple(warnings), float(S.gm), details)
 
 

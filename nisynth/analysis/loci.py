@@ -483,6 +483,14 @@ class Loci:
             ax.set_yscale("symlog", linthresh=t)
             ax.set_xlim(-lim, lim)
             ax.set_ylim(-lim, lim)
+            # at most four decades labelled per side, so that the labels near 0 do not collide
+            lo, hi = math.ceil(math.log10(t)) + 1, math.floor(math.log10(lim))
+            step = max(1, math.ceil((hi - lo + 1) / 4))
+            dec = [10.0 ** e for e in range(hi, lo - 1, -step)]
+            ticks = sorted([-d for d in dec] + [0.0] + dec)
+            for axis in (ax.xaxis, ax.yaxis):
+                axis.set_ticks(ticks)
+                axis.set_minor_locator(plt.NullLocator())
         else:
             ax.set_xlim(-lim, lim / 2)
             ax.set_ylim(-lim, lim)

@@ -1,0 +1,97 @@
+"""Benchmark: the reference controller vs the synthesized one, under the same requirements.
+
+For each shipped synthesis problem (problems/synth_max_kstar.toml, problems/synth_robust_lag.toml)
+the table lists, for the reference controller C_ref(s) = (s^2+s+1)/((s+1)(2s+1)(s^2+2s+5)) and for
+the synthesized controller (certified SNI by the exact and the LMI method):
+
+* k*        exact critical gain on the problem's network (agents 1/s);
+* k* C(0)   the low-frequency loop gain at k* (C(0) = 0.2 for both: same DC gain);
+* robust k* worst exact k* over agents 1/(s(tau s+1)), tau in [0, 0.2] s;
+* gamma*    NI robustness margin at the common gain k = 0.3 k*_ref (both loops stable there);
+* PM, DM    phase and delay margin at each controller's own operating gain 0.3 k*;
+* settling  simulated settling time of the problem's scenario at 0.3 k* (None: not settled);
+* time      synthesis wall time (seconds, one process).
+
+Cases: synth_max_kstar.toml as written; the same with ``delay_margin_min = 0.5`` s; and
+synth_robust_lag.toml.
+
+Run: ``python benchmarks/synthesis.py [--starts N]``. Target: a certified k* >= 1.5 x the reference's
+(6.181872146) under synth_max_kstar.toml in < 60 s on 2 cores.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+#: (file, label, overrides of the requirements): the last row adds a delay-margin floor to show the
+#: trade-off against the pure k* optimum (which grazes the negative real axis)
+CASES = (("synth_max_kstar.toml", "max k*", {}),
+         ("synth_max_kstar.toml", "max k*, delay_margin_min = 0.5 s", {"delay_margin_min": 0.5}),
+         ("synth_robust_lag.toml", "max robust k* (actuator lag)", {}))
+
+
+def figures(C, prob, k_ref: float) -> dict:
+    import nisynth as ni
+
+    ks = ni.kstar(C, prob.network).value
+    lag = ni.ActuatorLag((0.0, 0.2))
+    rob = ni.robust_kstar(C, prob.network, lag).value
+    gam = ni.ni_margin(C, prob.network, 0.3 * k_ref).gamma
+    mg = ni.margins(C, prob.network, 0.3 * ks)
+    c0 = float(ni.freqresp(C, [0.0])[0, 0, 0].real)
+    st = None
+    if prob.scenario is not None:
+        st = ni.simulate(prob.scenario, controller=C, k=0.3 * ks).metrics.settling_time
+    return {"k*": ks, "k*C(0)": ks * c0, "robust k*": rob, "gamma*": gam, "PM [deg]": mg.pm,
+            "DM [s]": mg.dm, "settling [s]": st}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--starts", type=int, default=None, help="starts per problem (default: the file's)")
+    args = ap.parse_args()
+    import dataclasses
+
+    import nisynth as ni
+    from nisynth.synthesis.requirements import numden
+
+    for name, label, over in CASES:
+        prob = ni.load_problem(ROOT / "problems" / name)
+        req = dataclasses.replace(prob.requirements, **over)
+        t0 = time.perf_counter()
+        des = ni.synthesize(req, n_starts=args.starts, progress=False, simulate=False)
+        wall = time.perf_counter() - t0
+        print(f"\n== {name} [{label}]: objective {req.objective}; status {des.status}; "
+              f"synthesis wall time {wall:.2f} s ({len(des.starts)} starts)")
+        if des.controller is None:
+            print("   ", des.reason)
+            continue
+        k_ref = ni.kstar(prob.controller, prob.network).value
+        rows = {"reference": figures(prob.controller, prob, k_ref),
+                "synthesized": figures(des.controller, prob, k_ref)}
+        cols = list(rows["reference"])
+        print(f"{'':12s}" + "".join(f"{c:>14s}" for c in cols))
+        for label, r in rows.items():
+            cells = "".join(f"{r[c]:>14.6g}" if isinstance(r[c], float) else f"{r[c]!s:>14s}" for c in cols)
+            print(f"{label:12s}{cells}")
+        certs = ", ".join(f"{c.method}: {c.verdict}" for c in des.certificates)
+        print(f"  certificates: {certs}; strictness {des.strictness.value:.8g} "
+              f"(floor {prob.requirements.strictness_min:.8g})")
+        ratio = rows["synthesized"]["k*"] / rows["reference"]["k*"]
+        print(f"  k* ratio synthesized/reference = {ratio:.3f}; "
+              f"robust k* ratio = {rows['synthesized']['robust k*'] / rows['reference']['robust k*']:.3f}")
+        num, den = numden(des.controller)
+        print(f"  C(s) num {list(num)}\n       den {list(den)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,442 @@
+"""Fixed-order optimisation of the controller parameters (casadi + IPOPT, exact derivatives).
+
+Objective "kstar" / "robust_kstar"
+    For a scalar loop ``L(s) = C(s) P(s) = A(s)/B(s)`` (agent ``P = 1/s``, or each member of the
+    uncertainty family used inside the search) the closed-loop polynomial ``B + g A`` has a root
+    ``jw`` iff ``L(jw) = -1/g``: the critical gains are the negative-real-axis crossings (for
+    ``P = 1/s``: ``Re C(jw) = 0``, ``g = w/(-Im C(jw))``; design.md section 3), ``GM`` is the
+    smallest and ``k* = GM / lambda_max(L_M)``. In polynomial form: with ``N = deg(B + g A)``, the
+    Hurwitz determinant ``Delta_{N-1}(g)`` vanishes exactly when two roots sum to zero, so, since
+    small gains are stable (D Hurwitz, ``C(0) > 0``) and no root passes through 0 or infinity,
+    ``GM`` is the smallest positive root of ``Delta_{N-1}(g)`` and
+
+        ``GM >= t``  iff  ``Delta_{N-1}(t u) > 0`` for all ``u in [0, 1)``.
+
+    The NLP maximises the epigraph variable ``t`` subject to this at a finite set of ``u`` (cutting
+    planes, ``u = 1`` always included). Every IPOPT solution is re-analysed *exactly*
+    (:func:`nisynth.analysis.kstar.scalar_stable_set`, Arb root isolation); if some member's exact
+    ``GM`` is below ``t``, cuts are added just past the exact crossing gain and in the unstable
+    gap after it, and the NLP is solved again from that point. Why not one variable per
+    crossing frequency (``Re C(jw_i) = 0``, ``t <= gain_i``): tried first, it forces each tracked
+    crossing to exist, so the search stalls where a crossing pair is born or dies (from the
+    reference controller it ended at k* = 1.89, below the start's 6.18); the determinant cuts have
+    no such artefact and stay exact through the re-analysis.
+
+SNI, by cutting planes (not by construction)
+    The strictness floor ``sigma(C) >= sigma_min`` (:mod:`.requirements`) is imposed at a finite
+    set of frequencies ``x_j = w_j^2`` (``x = 0``, the limit ``x -> inf`` through the leading
+    coefficient of ``q``, and a few log-spaced points); after each solve the exact minimiser of
+    the strictness function (real roots of its derivative, grid-free) is added when the floor
+    is violated, and the NLP is solved again. Cutting planes are used because the SNI set of a
+    fixed-order controller is not a simple box in pole/zero coordinates: a construction that
+    guarantees SNI (e.g. interlacing poles and zeros) would exclude most of the admissible
+    region (the reference controller itself has two real poles below its complex zeros),
+    while the cuts keep the whole region and are exact in the limit.
+
+Delay-margin floor
+    Inside the NLP by a (2,2) Pade surrogate of the delay (Lienard-Chipart conditions, see
+    :func:`optimize_start`), verified exactly afterwards; the surrogate delay is lengthened and
+    the start re-solved when the exact margin falls short.
+
+Objective "ni_margin" / "decay"
+    ``gamma*(k)`` and the decay rate are minima over modes and frequencies / closed-loop roots
+    (nonsmooth in the parameters), so they are maximised derivative-free (COBYLA) on the exact
+    evaluators :func:`nisynth.analysis.uncertainty.ni_margin` and the closed-loop roots, with
+    the region, the strictness floor and ``kstar_min`` as constraints.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from ..analysis.kstar import scalar_stable_set
+from .parametrize import Parametrization, peval, polymul, polys_qdr
+from .requirements import Requirements, strictness
+
+__all__ = ["StartResult", "optimize_start", "scalar_gm", "optimize_cobyla", "sos_numerator"]
+
+_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
+          "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 400, "ipopt.acceptable_tol": 1e-7}
+#: relative tightening of the constraints inside the NLP (the final check uses 1e-6 slack the other way)
+TIGHTEN = 1e-7
+
+
+@dataclass
+class StartResult:
+    """Outcome of one start (mutable while it runs; frozen into the Design afterwards)."""
+
+    start: int
+    theta: np.ndarray
+    value: float
+    ok: bool
+    message: str
+    history: list = field(default_factory=list)
+    rounds: int = 0
+    wall: float = 0.0
+
+
+def scalar_gm(num: list, den: list, member: tuple) -> tuple[float, float, list]:
+    """Exact gain margin of ``C P`` (C = num/den floats taken exactly, P = member polynomials),
+    the crossing frequency, and every finite crossing ``(g, w)``."""
+    pn, pd = member
+    n = polymul([Fraction(float(c)) for c in num], list(pn))
+    d = polymul([Fraction(float(c)) for c in den], list(pd))
+    n = _strip(n)
+    S = scalar_stable_set(n, d)
+    crit = [(g, w) for g, w, _, _ in S.critical if 0 < w < math.inf and g > 0]
+    return S.gm, S.omega, crit
+
+
+def _strip(c: list) -> list:
+    i = 0
+    while i < len(c) - 1 and c[i] == 0:
+        i += 1
+    return c[i:]
+
+
+def _members(req: Requirements, rng_seed: int) -> tuple[list, list[str]]:
+    """Agent models used inside the optimisation: ``1/s`` or family members (vertices + samples)."""
+    one = ([Fraction(1)], [Fraction(1), Fraction(0)])
+    if req.objective != "robust_kstar":
+        return [one], ["1/s"]
+    fam = req.uncertainty
+    pts = list(fam.vertices())
+    box = fam.box
+    rng = np.random.default_rng(rng_seed)
+    k = max(0, req.n_members - len(pts))
+    if len(box) == 1:
+        lo, hi = box[0]
+        pts += [(lo + (hi - lo) * (i + 1) / (k + 1),) for i in range(k)]
+    else:
+        pts += [tuple(rng.uniform(a, b) for a, b in box) for _ in range(k)]
+    members, labels = [], []
+    for p in pts:
+        pn, pd = fam.agent(p)
+        members.append((list(pn), list(pd)))
+        labels.append(str(dict(zip(fam.names, (float(x) for x in p)))))
+    return members, labels
+
+
+def _strict_fun(par: Parametrization, num: list, den: list, x: Any, ws: float) -> Any:
+    q, d, _ = polys_qdr(num, den)
+    c0 = num[-1] / den[-1]
+    return ws * peval(q, x) * (1 + x / ws ** 2) ** 2 / (c0 * peval(d, x))
+
+
+def _strict_inf(par: Parametrization, num: list, den: list, ws: float) -> Any | None:
+    """Limit of the strictness function at x -> inf (None when it is +inf: relative degree 1)."""
+    q, d, _ = polys_qdr(num, den)
+    n = par.order
+    if par.m > n - 2:
+        return None
+    c0 = num[-1] / den[-1]
+    qlead = q[n - 2] if len(q) > n - 2 else 0.0
+    return ws * qlead / (ws ** 4 * c0)  # d is monic of degree n in x
+
+
+def _hurwitz_det(a: list, k: int) -> Any:
+    """Leading k x k Hurwitz determinant of ``a[0] s^N + ... + a[N]`` (casadi or floats)."""
+    import casadi as ca
+
+    N = len(a) - 1
+    H = ca.SX.zeros(k, k) if any(isinstance(c, ca.SX) for c in a) else np.zeros((k, k))
+    for i in range(k):
+        for j in range(k):
+            idx = 2 * (j + 1) - (i + 1)
+            if 0 <= idx <= N:
+                H[i, j] = a[idx]
+    return ca.det(H) if isinstance(H, ca.SX) else float(np.linalg.det(H))
+
+
+def _char(num: list, den: list, mem: tuple, g: Any) -> list:
+    """Coefficients of ``den*pd + g num*pn`` (highest first)."""
+    A = polymul(num, [float(c) for c in mem[0]])
+    B = polymul(den, [float(c) for c in mem[1]])
+    A = [0] * (len(B) - len(A)) + A
+    return [b + g * a for a, b in zip(A, B)]
+
+
+def _pade_delay(T: float) -> tuple[list, list]:
+    """(2,2) Pade approximant of ``e^{-sT}``: numerator, denominator (highest power first)."""
+    return [T * T / 12, -T / 2, 1.0], [T * T / 12, T / 2, 1.0]
+
+
+def optimize_start(req: Requirements, par: Parametrization, th0: np.ndarray, *, start: int,
+                   lam: float, floor: float, max_rounds: int = 15, lams: Any = None,
+                   dm_scale: float = 1.0) -> StartResult:
+    """One start of the k* / robust k* NLP (module docstring): IPOPT rounds with exact
+    re-analysis, Hurwitz-determinant cuts on ``[0, t]`` and SNI strictness cuts.
+
+    With ``delay_margin_min = T`` the loop of every mode at the operating gain, with the delay
+    replaced by its (2,2) Pade approximant at ``theta in {T/3, 2T/3, T} * dm_scale``, must be
+    Hurwitz (Lienard-Chipart: positive coefficients and every other Hurwitz determinant). This
+    is a surrogate: the delay margin is verified exactly afterwards
+    (:func:`nisynth.analysis.margins.margins`) and the start re-solved with a larger ``dm_scale``
+    when it falls short."""
+    import casadi as ca
+
+    t_start = time.perf_counter()
+    members, _ = _members(req, req.seed)
+    ws = req.strictness_omega
+    lo, hi = req.pole_magnitude
+    plo = lo if lo > 0 else 0.1
+    phi = hi if math.isfinite(hi) else 10 * plo
+    cuts = [0.0] + list(np.geomspace((plo / 4) ** 2, (4 * phi) ** 2, 10))
+    ucuts: list[list[float]] = [[0.2, 0.4, 0.6, 0.8, 0.9, 0.95, 1.0] for _ in members]
+    num0, den0 = par.polys([float(v) for v in th0])
+    gms = [scalar_gm(num0, den0, mem)[0] for mem in members]
+    t_ref = min(gms) if all(math.isfinite(g) and g > 0 for g in gms) else 10.0
+    res = StartResult(start, np.array(th0, float), -math.inf, False, "not solved")
+    lb_th, ub_th = par.bounds()
+    span = ub_th - lb_th
+    lb_th = lb_th + TIGHTEN * np.maximum(np.abs(lb_th), 1e-12) * (span > 0)
+    ub_th = ub_th - TIGHTEN * np.maximum(np.abs(ub_th), 1e-12) * (span > 0)
+    th = np.clip(np.array(th0, float), lb_th, ub_th)
+    tau0 = 1.0 if math.isfinite(t_ref) else 0.5
+    best: tuple[float, np.ndarray] | None = None
+    for rnd in range(max_rounds):
+        z = ca.SX.sym("z", par.size + 1)
+        thv = [z[i] for i in range(par.size)]
+        tau = z[par.size]
+        num, den = par.polys(thv)
+        g, glb = [], []
+        for e in par.constraints(thv):
+            g.append(e)
+            glb.append(TIGHTEN)
+        fl = floor * (1 + 10 * TIGHTEN)
+        for x in cuts:
+            g.append(_strict_fun(par, num, den, float(x), ws) / fl - 1.0)
+            glb.append(0.0)
+        li = _strict_inf(par, num, den, ws)
+        if li is not None:
+            g.append(li / fl - 1.0)
+            glb.append(0.0)
+        for mi, mem in enumerate(members):
+            base = _char(num, den, mem, 0.0)
+            k = len(base) - 2
+            d0 = _hurwitz_det(base, k)
+            for u in ucuts[mi]:
+                g.append(_hurwitz_det(_char(num, den, mem, tau * t_ref * u), k) / d0)
+                glb.append(TIGHTEN)
+        if req.delay_margin_min is not None and lams is not None:
+            kf = req.k_fraction if req.k_fraction is not None else 0.3
+            k_op = float(req.k) if req.k is not None else kf * tau * t_ref / lam
+            for theta in (req.delay_margin_min * dm_scale * f for f in (1 / 3, 2 / 3, 1.0)):
+                pn, pd = _pade_delay(theta)
+                for lm in lams:
+                    cp = _char(polymul(num, pn), polymul(den, pd), ([1.0], [1.0, 0.0]), k_op * float(lm))
+                    # Lienard-Chipart: positive coefficients and Delta_{N-1}, Delta_{N-3}, ... > 0
+                    nrm = ca.sqrt(sum(c * c for c in cp))
+                    for c in cp:
+                        g.append(c / nrm)
+                        glb.append(1e-12)
+                    for kk in range(len(cp) - 2, 0, -2):
+                        # Hurwitz determinants are homogeneous of degree kk in the coefficients
+                        g.append(_hurwitz_det(cp, kk) / nrm ** kk)
+                        glb.append(1e-12)
+        nlp = {"x": z, "f": -tau, "g": ca.vertcat(*g)}
+        solver = ca.nlpsol("synth", "ipopt", nlp, _IPOPT)
+        sol = solver(x0=list(th) + [tau0], lbx=list(lb_th) + [1e-6], ubx=list(ub_th) + [1e6],
+                     lbg=glb, ubg=[ca.inf] * len(glb))
+        st = solver.stats()
+        it = st.get("iterations", {})
+        for j, (o, v) in enumerate(zip(it.get("obj", []), it.get("inf_pr", []))):
+            res.history.append({"start": start, "round": rnd, "iter": j,
+                                "objective": -float(o) * t_ref / lam, "violation": float(v)})
+        zs = np.array(sol["x"]).ravel()
+        th = np.clip(zs[: par.size], lb_th, ub_th)
+        tau0 = max(float(zs[par.size]), 1e-6)
+        res.rounds = rnd + 1
+        # exact re-analysis of the IPOPT point
+        num_f, den_f = par.polys([float(v) for v in th])
+        C = par.controller(th)
+        changed = False
+        sig = strictness(C, ws)
+        if sig.value < floor * (1 + TIGHTEN) and math.isfinite(sig.x) \
+                and all(abs(sig.x - c) > 1e-9 * (1 + c) for c in cuts):
+            cuts.append(sig.x)
+            changed = True
+        t_val = tau0 * t_ref
+        worst = math.inf
+        for mi, mem in enumerate(members):
+            gm, _, crit = scalar_gm(num_f, den_f, mem)
+            worst = min(worst, gm)
+            if gm < t_val * (1 - 1e-7):
+                nxt = min([c for c, _ in crit if c > gm * (1 + 1e-9)] + [t_val])
+                for u in (gm / t_val * (1 + 1e-3), 0.5 * (gm + min(nxt, t_val)) / t_val):
+                    if 0 < u <= 1 and all(abs(u - v) > 1e-6 for v in ucuts[mi]):
+                        ucuts[mi].append(float(u))
+                        changed = True
+        feasible = par.is_feasible(th, 1e-7) and sig.value >= floor * (1 - 1e-9)
+        ok = bool(feasible and math.isfinite(worst) and worst > 0)
+        if ok and (best is None or worst > best[0]):
+            best = (worst, th.copy())
+        status = st.get("return_status")
+        res.message = (f"round {rnd + 1}: IPOPT {status}; exact GM = {worst:.10g}, t = {t_val:.10g}, "
+                       f"strictness {sig.value:.6g} (floor {floor:.6g})")
+        tau0 = min(tau0, worst / t_ref) if math.isfinite(worst) and worst > 0 else tau0
+        if not changed:
+            break
+    if best is not None:
+        res.theta, res.value, res.ok = best[1], float(best[0] / lam), True
+    else:
+        res.theta, res.ok = th, False
+    res.wall = time.perf_counter() - t_start
+    return res
+
+
+# ============================================================================ derivative-free
+def _decay(num: np.ndarray, den: np.ndarray, k: float, lams: np.ndarray) -> float:
+    """Decay rate ``-max Re`` of the roots of ``s D + k lambda_i N`` over the modes."""
+    worst = -math.inf
+    sd = np.polymul(den, [1.0, 0.0])
+    for lm in lams:
+        r = np.roots(np.polyadd(sd, k * lm * np.asarray(num)))
+        worst = max(worst, float(np.max(r.real)))
+    return -worst
+
+
+def optimize_cobyla(req: Requirements, par: Parametrization, th0: np.ndarray, *, start: int,
+                    lam: float, floor: float, lams: np.ndarray, nets: tuple) -> StartResult:
+    """One derivative-free start for the ``ni_margin`` / ``decay`` objectives (module docstring)."""
+    from scipy.optimize import minimize
+
+    from ..analysis.uncertainty import ni_margin
+
+    t0 = time.perf_counter()
+    res = StartResult(start, np.array(th0, float), -math.inf, False, "not solved")
+    lb, ub = par.bounds()
+    k = float(req.k)
+    scale = np.maximum(np.abs(th0), 1e-3)
+
+    def unpack(u: np.ndarray) -> np.ndarray:
+        return np.clip(u * scale, lb, ub)
+
+    def obj_val(th: np.ndarray) -> float:
+        C = par.controller(th)
+        if req.objective == "ni_margin":
+            vals = [ni_margin(C, net, k).gamma for net in nets]
+            v = min(vals)
+            return v if math.isfinite(v) else 1e3
+        num, den = par.polys(list(th))
+        return _decay(np.array(num, float), np.array(den, float), k, lams)
+
+    def cons(u: np.ndarray) -> np.ndarray:
+        th = unpack(u)
+        g = [float(v) for v in par.constraints(list(th))]
+        g += list(th - lb) + list(np.where(np.isfinite(ub), ub - th, 1.0))
+        C = par.controller(th)
+        try:
+            g.append(strictness(C, req.strictness_omega).value / floor - 1.0)
+        except Exception:  # noqa: BLE001 - a degenerate point is simply infeasible
+            g.append(-1.0)
+        num, den = par.polys(list(th))
+        gm, _, _ = scalar_gm(num, den, ([Fraction(1)], [Fraction(1), Fraction(0)]))
+        kst = gm / lam if math.isfinite(gm) else 1e6
+        g.append(kst / k - 1.0 - 1e-6)  # the operating gain must be stabilising
+        if req.kstar_min is not None:
+            g.append(kst / req.kstar_min - 1.0)
+        return np.array(g)
+
+    it = [0]
+
+    def f(u: np.ndarray) -> float:
+        th = unpack(u)
+        try:
+            v = obj_val(th)
+        except Exception:  # noqa: BLE001
+            v = -1e3
+        c = cons(u)
+        res.history.append({"start": start, "round": 0, "iter": it[0], "objective": float(v),
+                            "violation": float(max(0.0, -np.min(c)))})
+        it[0] += 1
+        return -v
+
+    out = minimize(f, np.ones_like(th0), method="COBYLA",
+                   constraints=[{"type": "ineq", "fun": cons}],
+                   options={"maxiter": 300, "rhobeg": 0.2, "tol": 1e-8})
+    th = unpack(out.x)
+    c = cons(out.x)
+    res.theta = th
+    res.ok = bool(np.min(c) >= -1e-9)
+    res.value = float(obj_val(th))
+    res.message = f"COBYLA: {out.message}"
+    res.rounds = 1
+    res.wall = time.perf_counter() - t0
+    return res
+
+
+# ============================================================================ convex warm start
+def sos_numerator(par: Parametrization, th: np.ndarray, floor: float, ws: float = 1.0) -> np.ndarray | None:
+    """Closest numerator (fixed poles, fixed ``C(0)``) meeting the strictness floor — a convex
+    problem (cvxpy + Clarabel), used to make a start strictness-feasible.
+
+    With D fixed, ``q(x)`` is linear in the numerator coefficients, so the floor
+    ``P(x) = w_s q(x)(1 + x/w_s^2)^2 - sigma_min C(0) d(x) >= 0`` on ``x >= 0`` is, exactly
+    (univariate Positivstellensatz, Polya-Szego), ``P = s0(x) + x s1(x)`` with SOS ``s0, s1``:
+    two PSD Gram matrices and linear coefficient matching. For a quadratic numerator
+    ``n2 s^2 + n1 s + n0`` the zero damping floor is the convex cone ``n1 >= 2 zeta sqrt(n0 n2)``
+    and the high-frequency cap is ``n2 <= cap``; the zero damping floor
+    ``n2 <= n1^2/(4 zeta^2 n0)`` is not convex and is replaced by its tangent at the start (an inner
+    approximation, so the result stays admissible). Returns the new parameter vector, or ``None``
+    when the convex problem is infeasible or the result leaves the region (higher numerator
+    degrees: the zero region is checked afterwards only).
+    """
+    import cvxpy as cp
+
+    num0, den = par.polys([float(v) for v in th])
+    den = [float(c) for c in den]
+    m = par.m
+    n0 = float(num0[-1])
+    v = cp.Variable(m)  # coefficients of s^m ... s^1; the constant n0 is fixed by C(0)
+    num = [v[i] for i in range(m)] + [n0]
+    q, d, _ = polys_qdr(num, den)
+    p = [1.0, 2.0 / ws ** 2, 1.0 / ws ** 4]  # (1 + x/ws^2)^2, ascending
+    qp: list = [0] * (len(q) + 2)
+    for i, a in enumerate(q):
+        for j, b in enumerate(p):
+            qp[i + j] = qp[i + j] + a * (ws * b)
+    c0 = n0 / den[-1]
+    P = [qp[k] - (floor * (1 + 1e-6) * c0 * d[k] if k < len(d) else 0) for k in range(len(qp))]
+    deg = len(P) - 1
+    a, b = deg // 2, (deg - 1) // 2
+    Q0 = cp.Variable((a + 1, a + 1), PSD=True)
+    Q1 = cp.Variable((b + 1, b + 1), PSD=True) if b >= 0 else None
+    cons = []
+    for k in range(deg + 1):
+        terms = [Q0[i, k - i] for i in range(a + 1) if 0 <= k - i <= a]
+        if Q1 is not None:
+            terms += [Q1[i, k - 1 - i] for i in range(b + 1) if 0 <= k - 1 - i <= b]
+        cons.append((cp.sum(cp.hstack(terms)) if terms else 0) == P[k])
+    target = np.array([float(c) for c in num0[:-1]])
+    if m == 2:
+        n2, n1 = v[0], v[1]
+        cons += [n2 >= 0, n1 >= 0]
+        if par.zeta_z > 0:
+            # n2 <= n1^2 / (4 zeta^2 n0) is not convex (hypograph of a convex function); its
+            # tangent at the start's n1 is an inner (hence safe) linear approximation
+            K = 4 * par.zeta_z ** 2 * max(n0, 1e-300)
+            t1 = max(float(target[1]), 1e-6)
+            cons.append(n2 <= (2 * t1 * n1 - t1 * t1) / K)
+        if math.isfinite(par.hf_cap):
+            cons.append(n2 <= par.hf_cap * (1 - 1e-6))
+    prob = cp.Problem(cp.Minimize(cp.sum_squares((v - target) / np.maximum(np.abs(target), 1e-3))), cons)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError:  # a solver failure just means no warm start
+        return None
+    if prob.status not in ("optimal", "optimal_inaccurate") or v.value is None:
+        return None
+    import control
+
+    C = control.tf(np.concatenate([v.value, [n0]]), den)
+    th_new = par.from_controller(C)
+    if th_new is None or not par.is_feasible(th_new, 1e-7):
+        return None
+    return th_new

@@ -1,0 +1,315 @@
+"""Synthesis layer: requirements, strictness, certified designs, ill-posed and infeasible sets."""
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nisynth as ni
+from nisynth.errors import ProblemError
+from nisynth.problem import parse_problem
+from nisynth.synthesis import Requirements, check_controller, strictness, synthesize
+from nisynth.synthesis.parametrize import Parametrization
+
+ROOT = Path(__file__).resolve().parent.parent
+MAX_KSTAR = ROOT / "problems" / "synth_max_kstar.toml"
+ROBUST_LAG = ROOT / "problems" / "synth_robust_lag.toml"
+REF = ni.tf([1, 1, 1], [2, 7, 17, 17, 5])
+
+
+@pytest.fixture(scope="module")
+def prob():
+    return ni.load_problem(MAX_KSTAR)
+
+
+@pytest.fixture(scope="module")
+def design(prob):
+    return synthesize(prob.requirements, n_starts=3, progress=False, simulate=False)
+
+
+def _grid_strictness(C, ws=1.0):
+    w = np.geomspace(1e-4, 1e4, 200001)
+    Cj = ni.freqresp(C, w)[:, 0, 0]
+    c0 = float(ni.freqresp(C, [0.0])[0, 0, 0].real)
+    return float(np.min(-Cj.imag / w * ws * (1 + w ** 2 / ws ** 2) ** 2 / c0))
+
+
+# ------------------------------------------------------------------------------- strictness
+def test_strictness_closed_form_first_order():
+    # C = 1/(s + 1): -Im C/w = 1/(1 + w^2), C(0) = 1, so sigma = min (1 + x) = 1 at x = 0
+    st = strictness(ni.tf([1], [1, 1]))
+    assert st.value == pytest.approx(1.0, rel=1e-12)
+    assert st.x == 0.0
+
+
+@pytest.mark.parametrize("C", [REF, ni.tf([1, 3], [1, 2, 5]), ni.tf([2], [1, 0.6, 1.0]),
+                               ni.tf([1, 0.2, 4], [1, 3, 6, 8, 4])])
+def test_strictness_matches_dense_grid(C):
+    st = strictness(C)
+    g = _grid_strictness(C)
+    assert st.value <= g * (1 + 1e-9) + 1e-12      # exact minimum never above the sampled one
+    assert st.value == pytest.approx(g, rel=1e-4, abs=1e-9)
+    assert (st.value > 0) == (g > 0)
+
+
+def test_strictness_negative_for_non_sni():
+    C = ni.tf([-1, 1], [1, 2, 1])     # (1 - s)/(s + 1)^2: Im C(jw) > 0 at high frequency
+    assert _grid_strictness(C) < 0
+    assert strictness(C).value < 0
+    assert ni.certify(C, "sni", method="exact").verdict == "fails"
+
+
+def test_strictness_is_gain_and_frequency_scale_invariant():
+    a = 3.0
+    s1 = strictness(REF, 1.0).value
+    assert strictness(ni.tf([5, 5, 5], [2, 7, 17, 17, 5]), 1.0).value == pytest.approx(s1, rel=1e-9)
+    # C(s/a) with w_s -> a w_s
+    num, den = np.array([1, 1, 1.0]), np.array([2, 7, 17, 17, 5.0])
+    Ca = ni.tf(num / a ** np.arange(2, -1, -1), den / a ** np.arange(4, -1, -1))
+    assert strictness(Ca, a).value == pytest.approx(s1, rel=1e-9)
+
+
+# ------------------------------------------------------------------------- requirements
+def test_reference_is_feasible_point(prob):
+    req = prob.requirements
+    assert check_controller(req, REF) == []
+    # independent: poles, zeros, gains of the reference controller from its factors
+    poles = np.roots([2, 7, 17, 17, 5])
+    assert np.all(np.abs(poles) >= 0.5 - 1e-12) and np.all(np.abs(poles) <= math.sqrt(5) + 1e-12)
+    zeta = -poles.real / np.abs(poles)
+    assert np.all(zeta >= 0.3)
+    z = np.roots([1, 1, 1])
+    assert np.all(z.real < 0) and np.all(-z.real / np.abs(z) >= 0.3)
+    assert 5 / 25 == pytest.approx(req.c0[0]) and req.c0[0] == req.c0[1]
+    assert 1 / 2 <= req.hf_gain_cap
+    assert req.strictness_min == pytest.approx(strictness(REF).value)
+
+
+def test_parametrization_samples_are_admissible(prob):
+    req = dataclasses.replace(prob.requirements, strictness_min=1e-300)
+    par = Parametrization.from_requirements(req)
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        th = par.sample(rng)
+        C = par.controller(th)
+        bad = [b for b in check_controller(req, C) if not b.startswith("strictness")]
+        assert bad == []
+    th = par.from_controller(REF)
+    assert par.is_feasible(th, 1e-9)
+    num, den = par.polys(list(th))
+    assert np.allclose(np.array(num) / np.array(num)[0], [1, 1, 1])
+    assert np.allclose(den, np.array([2, 7, 17, 17, 5]) / 2)
+
+
+def _doc(**req):
+    base = {"controller": {"num": [1, 1, 1], "den": [2, 7, 17, 17, 5]},
+            "network": {"agents": 6, "shape": "ring", "pinning": {"0": 1.0, "3": 1.0}},
+            "requirements": {"c0": 0.2, "hf_gain_cap": 0.5, "pole_magnitude": [0.5, 2.2360679775],
+                             "min_damping": 0.3}}
+    base["requirements"].update(req)
+    return base
+
+
+@pytest.mark.parametrize("key,value", [("nonsense", 1), ("min_damping", 2.0), ("c0", "a"),
+                                       ("objective", "fastest"), ("relative_degree", 7),
+                                       ("pole_magnitude", [2.0, 1.0]), ("strictness_min", -1.0),
+                                       ("single_agent_loss", "maybe"), ("k_fraction", 1.5)])
+def test_bad_requirement_fields(key, value):
+    with pytest.raises(ProblemError) as ei:
+        parse_problem(_doc(**{key: value}), path="bad.toml")
+    e = ei.value
+    assert e.file == "bad.toml" and e.section == "requirements" and e.key == key
+    assert "bad.toml [requirements]" in str(e)
+
+
+def test_objective_needs_its_inputs():
+    with pytest.raises(ProblemError) as ei:
+        parse_problem(_doc(objective="ni_margin"), path="x.toml")
+    assert ei.value.key == "k"
+    with pytest.raises(ProblemError) as ei:
+        parse_problem(_doc(objective="robust_kstar"), path="x.toml")
+    assert ei.value.key == "objective"
+
+
+# --------------------------------------------------------------------------- ill-posed sets
+def test_ill_posed_without_bandwidth_bound(prob):
+    req = dataclasses.replace(prob.requirements, pole_magnitude=(0.5, math.inf), hf_gain_cap=math.inf)
+    d = synthesize(req, progress=False)
+    assert d.status == "ill_posed"
+    assert "add pole_magnitude or hf_gain_cap" in d.reason
+    assert d.controller is None and d.history == ()
+
+
+def test_ill_posed_without_gain_normalisation(prob):
+    req = dataclasses.replace(prob.requirements, c0=(0.0, math.inf))
+    d = synthesize(req, progress=False)
+    assert d.status == "ill_posed" and "c0" in d.reason
+
+
+def test_either_bound_makes_it_well_posed(prob):
+    from nisynth.synthesis import ill_posed
+
+    assert ill_posed(dataclasses.replace(prob.requirements, hf_gain_cap=math.inf)) is None
+    assert ill_posed(dataclasses.replace(prob.requirements, pole_magnitude=(0.5, math.inf))) is None
+
+
+# ------------------------------------------------------------------------------- infeasible
+def test_infeasible_relative_degree(prob):
+    req = dataclasses.replace(prob.requirements, relative_degree=3)
+    d = synthesize(req, progress=False)
+    assert d.status == "infeasible" and d.reason.startswith("infeasible because")
+    with pytest.raises(ni.SolverError, match="infeasible because"):
+        d.raise_for_status()
+
+
+def test_infeasible_agent_loss_without_repair(prob):
+    path = ni.Network.path(5, {0: 1.0})       # agent 1 is a cut vertex, agent 0 the only pinned
+    req = dataclasses.replace(prob.requirements, network=path, single_agent_loss="require")
+    d = synthesize(req, progress=False)
+    assert d.status == "infeasible" and d.reason.startswith("infeasible because removing agent")
+
+
+# ------------------------------------------------------------------------------- designs
+def test_design_certifies_and_beats_reference(prob, design):
+    req = prob.requirements
+    assert design.status == "optimal", design.reason
+    C = design.controller
+    for method in ("exact", "lmi"):
+        assert ni.certify(C, "sni", method=method).verdict == "holds"
+    assert check_controller(req, C) == []
+    ref_k = ni.kstar(REF, prob.network).value
+    assert ref_k == pytest.approx(6.181872146, rel=1e-9)
+    k = ni.kstar(C, prob.network).value
+    assert k >= ref_k
+    assert k == pytest.approx(design.kstar, rel=1e-12) or design.kstar <= k
+    assert design.kstar >= 1.5 * ref_k
+    assert design.strictness.value >= req.strictness_min * (1 - 1e-9)
+    # every single-agent loss leaves the remaining agents stable at the operating gain
+    assert len(design.dic) == prob.network.M and all(x["stable"] for x in design.dic)
+
+
+def test_design_history_and_export(design):
+    assert design.history and {"start", "round", "iter", "objective", "violation"} <= set(design.history[0])
+    d = json.loads(design.to_json())
+    assert d["status"] == "optimal" and d["kstar"] == pytest.approx(design.kstar)
+    assert "k* =" in design.explain()
+    ss = design.state_space()
+    w = np.geomspace(0.01, 100, 50)
+    assert np.allclose(ni.freqresp(ss, w), ni.freqresp(design.controller, w), rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")
+@pytest.mark.parametrize("method", ["zoh", "tustin"])
+def test_discrete_export(design, method):
+    import scipy.signal as ssig
+
+    dc = design.discretize(0.001, method, k=0.1 * design.kstar)
+    assert dc.max_rel_error < 0.02
+    assert dc.closed_loop_stable
+    # independent: the difference equation reproduces the DT step response of (b, a)
+    u = np.ones(50)
+    y = np.zeros(50)
+    for n in range(50):
+        y[n] = sum(dc.b[i] * u[n - i] for i in range(len(dc.b)) if n - i >= 0) \
+            - sum(dc.a[i] * y[n - i] for i in range(1, len(dc.a)) if n - i >= 0)
+    _, yref = ssig.dlsim((dc.b, dc.a, dc.dt), u)
+    assert np.allclose(y, np.squeeze(yref), rtol=1e-9, atol=1e-15)
+
+
+def test_loosening_never_worsens(prob, design):
+    loose = dataclasses.replace(prob.requirements, hf_gain_cap=1.0, pole_magnitude=(0.5, 3.0))
+    d2 = synthesize(loose, n_starts=1, progress=False, simulate=False, initial=[design.controller])
+    assert d2.status == "optimal"
+    assert d2.kstar >= design.kstar * (1 - 1e-6)
+
+
+def test_robust_lag_design():
+    prob = ni.load_problem(ROBUST_LAG)
+    d = synthesize(prob.requirements, n_starts=1, progress=False, simulate=False)
+    assert d.status == "optimal", d.reason
+    assert all(c.verdict == "holds" for c in d.certificates)
+    assert "NOT from the NI theorem" in d.robustness_basis
+    assert not d.robust.membership.in_class
+    ref = ni.robust_kstar(REF, prob.network, prob.uncertainty).value
+    assert d.robust.value >= ref
+    # independent spot check: the worst member's k* from the agent model directly
+    tau = 0.2
+    k_worst = ni.kstar(d.controller, prob.network, agent=ni.tf([1], [tau, 1, 0])).value
+    assert d.robust.value <= k_worst * (1 + 1e-9)
+
+
+def test_cli_synthesize_json(capsys):
+    from nisynth.cli import main
+
+    assert main(["synthesize", str(MAX_KSTAR), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "optimal" and out["kstar"] > 6.181872146
+
+
+def test_requirements_direct_construction_validates():
+    net = ni.Network.ring(6, {0: 1.0})
+    with pytest.raises(ni.ArgumentError):
+        Requirements(net, objective="decay")            # needs k
+    with pytest.raises(ni.ArgumentError):
+        Requirements(net, strictness_min=0.0)
+
+
+def test_sos_warm_start_meets_strictness_floor(prob):
+    from nisynth.synthesis.optimize import sos_numerator
+
+    req = prob.requirements
+    par = Parametrization.from_requirements(req)
+    rng = np.random.default_rng(3)
+    done = 0
+    for _ in range(20):
+        th = par.sample(rng)
+        if strictness(par.controller(th)).value >= req.strictness_min:
+            continue
+        th2 = sos_numerator(par, th, req.strictness_min)
+        assert th2 is not None
+        C2 = par.controller(th2)
+        # poles unchanged, floor met (exact measure and an independent dense grid)
+        assert np.allclose(np.sort_complex(ni.as_system(C2).poles()),
+                           np.sort_complex(ni.as_system(par.controller(th)).poles()), rtol=1e-6)
+        assert strictness(C2).value >= req.strictness_min * (1 - 1e-9)
+        assert _grid_strictness(C2) >= req.strictness_min * (1 - 1e-9)
+        assert check_controller(req, C2) == []
+        done += 1
+        if done == 3:
+            break
+    assert done == 3
+
+
+def test_decay_objective_improves_on_reference(prob):
+    from nisynth.synthesis.optimize import _decay
+
+    req = dataclasses.replace(prob.requirements, objective="decay", k=2.0, k_fraction=None)
+    d = synthesize(req, n_starts=1, progress=False, simulate=False)
+    assert d.status == "optimal", d.reason
+    lams = np.linalg.eigvalsh(prob.network.LM)
+    # independent: slowest closed-loop pole from the full networked state matrix
+    from nisynth.analysis.kstar import closed_loop_matrices
+
+    def decay_full(C):
+        A0, E = closed_loop_matrices(C, prob.network.LM, [ni.tf([1], [1, 0])] * prob.network.M)
+        return -np.max(np.linalg.eigvals(A0 + 2.0 * E).real)
+
+    assert d.objective_value == pytest.approx(decay_full(d.controller), rel=1e-6)
+    assert decay_full(d.controller) >= decay_full(REF) * (1 - 1e-9)
+    assert _decay(np.array([1, 1, 1.0]), np.array([2, 7, 17, 17, 5.0]), 2.0, lams) == pytest.approx(
+        decay_full(REF), rel=1e-8)
+
+
+def test_delay_margin_floor_is_met_exactly(prob):
+    req = dataclasses.replace(prob.requirements, delay_margin_min=0.5)
+    d = synthesize(req, n_starts=1, progress=False, simulate=False)
+    assert d.status == "optimal", d.reason
+    k_op = 0.3 * d.kstar
+    assert d.k_op == pytest.approx(k_op)
+    for net in [prob.network]:
+        assert ni.margins(d.controller, net, k_op).dm >= 0.5
+    assert d.kstar >= ni.kstar(REF, prob.network).value       # the reference is a feasible start
+    assert all(c.verdict == "holds" for c in d.certificates)
