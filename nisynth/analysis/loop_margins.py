@@ -55,6 +55,14 @@ _EPS = np.finfo(float).eps
 
 
 # --------------------------------------------------------------------------- results
+def fmt_value(x: float | None, unit: str = "", digits: int = 10) -> str:
+    """A margin for people: ``-`` when absent, ``inf`` when unbounded, else ``digits`` significant
+    digits followed by ``unit``."""
+    if x is None:
+        return "-"
+    return ("inf" if math.isinf(x) else f"{x:.{digits}g}") + unit
+
+
 @dataclass(frozen=True)
 class Crossing:
     """One polished crossing of the Nyquist curve ``L(jw)``.
@@ -177,9 +185,7 @@ class LoopMargins:
 
     def explain(self) -> str:
         def f(x: float | None, unit: str = "") -> str:
-            if x is None:
-                return "-"
-            return ("inf" if math.isinf(x) else f"{x:.10g}") + unit
+            return fmt_value(x, unit, 10)
 
         lines = [f"Loop margins ({self.method}); closed loop "
                  f"{'stable' if self.closed_loop_stable else 'NOT stable'}, "

@@ -32,7 +32,7 @@ import numpy as np
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, AssumptionError, NetworkError, NotSquareError
 from ..lti import LTISystem, as_system
-from .loop_margins import LoopMargins, _balanced, loop_margins, real_axis_crossings
+from .loop_margins import LoopMargins, _balanced, fmt_value, loop_margins, real_axis_crossings
 
 __all__ = ["FormationMargins", "margins", "RAMP_CONVENTION"]
 
@@ -131,9 +131,7 @@ class FormationMargins:
 
     def explain(self) -> str:
         def f(x: float | None, unit: str = "") -> str:
-            if x is None:
-                return "-"
-            return ("inf" if math.isinf(x) else f"{x:.6g}") + unit
+            return fmt_value(x, unit, 6)
 
         lines = [f"Formation margins at k = {self.k:.6g} ({len(self.eigenvalues)} modes, "
                  f"lambda in [{self.eigenvalues[0]:.6g}, {self.eigenvalues[-1]:.6g}]); closed loop "

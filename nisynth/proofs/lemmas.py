@@ -158,8 +158,8 @@ def _im_negative_step(cert: Any, name: str = "G") -> Step:
     )
 
 
-def prove_lemma1(G: Any, L_M: Any) -> Proof:
-    """Claim ``"lemma1"``: ``L_M ⊗ G`` is SNI iff ``G`` is SNI, under Assumption 1."""
+def _system_and_network(G: Any, L_M: Any) -> tuple[Any, Any, dict]:
+    """Exact rational G and L_M, and the proof's data record (which inputs were floats)."""
     tf = as_rational_tf(G, "G")
     L, fl = as_lm(L_M)
     data = {
@@ -167,6 +167,12 @@ def prove_lemma1(G: Any, L_M: Any) -> Proof:
         "L_M": mat_str(L),
         "float_inputs": (["G"] if tf.flagged else []) + (["L_M"] if fl else []),
     }
+    return tf, L, data
+
+
+def prove_lemma1(G: Any, L_M: Any) -> Proof:
+    """Claim ``"lemma1"``: ``L_M ⊗ G`` is SNI iff ``G`` is SNI, under Assumption 1."""
+    tf, L, data = _system_and_network(G, L_M)
     steps = [symmetric_step(L), _hermitian_identity_step(L, tf), pd_step(L)]
     sstep, cert = sni_step(tf, "G")
     steps.append(sstep)
@@ -219,13 +225,7 @@ def prove_lemma1(G: Any, L_M: Any) -> Proof:
 # --------------------------------------------------------------------- lemma 2
 def prove_lemma2(G: Any, L_M: Any) -> Proof:
     """Claim ``"lemma2"``: the eigenvalue loci of ``L_M ⊗ G(jw)`` lie strictly below the real axis."""
-    tf = as_rational_tf(G, "G")
-    L, fl = as_lm(L_M)
-    data = {
-        "G": tf.to_dict(),
-        "L_M": mat_str(L),
-        "float_inputs": (["G"] if tf.flagged else []) + (["L_M"] if fl else []),
-    }
+    tf, L, data = _system_and_network(G, L_M)
     steps = [symmetric_step(L), pd_step(L)]
     sstep, cert = sni_step(tf, "G")
     steps.append(sstep)
