@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 
 import numpy as np
 import pytest
@@ -15,6 +16,29 @@ from nisynth.stages import PROBLEMS_DIR
 
 REF = PROBLEMS_DIR / "campaign_reference.toml"
 C_REF = ([1, 1, 1], [2, 7, 17, 17, 5])
+
+
+def assert_same_results(rows_a, rows_b, rtol=1e-12):
+    """Equal tables: every field identical, except that floating-point values computed in
+    different processes may differ in their last bits (BLAS kernels depend on memory alignment),
+    so floats are compared to ``rtol``; verdicts, statuses and every other field must match
+    exactly."""
+    assert len(rows_a) == len(rows_b)
+    for ra, rb in zip(rows_a, rows_b):
+        assert ra.keys() == rb.keys()
+        for key in ra:
+            a, b = ra[key], rb[key]
+            try:
+                fa, fb = float(a), float(b)
+            except (TypeError, ValueError):
+                assert a == b, (ra.get("id"), key, a, b)
+                continue
+            if isinstance(a, bool) or a in ("true", "false"):
+                assert a == b, (ra.get("id"), key, a, b)
+            elif math.isnan(fa) or math.isnan(fb):
+                assert math.isnan(fa) and math.isnan(fb), (ra.get("id"), key, a, b)
+            else:
+                assert fa == pytest.approx(fb, rel=rtol, abs=1e-300), (ra.get("id"), key, a, b)
 
 
 def small_problem(agents=4, shape="path", pinning=None, **campaign_table):
@@ -168,7 +192,8 @@ def test_local_processes_and_dask_cluster_give_the_same_table():
     with LocalCluster(n_workers=2, processes=False, threads_per_worker=1, dashboard_address=None) as cl:
         dist = campaign(prob, dask=cl.scheduler_address, progress=False)
     assert dist.backend.startswith("dask")
-    assert serial.table() == local.table() == dist.table()
+    assert_same_results(serial.table(), local.table())
+    assert_same_results(serial.table(), dist.table())
 
 
 def test_resume_skips_saved_scenarios(tmp_path, monkeypatch):
@@ -223,7 +248,7 @@ def test_cli_runs_the_shipped_campaign_locally_and_on_a_cluster(tmp_path, capsys
         with (folder / "campaign.csv").open() as fh:
             return [{k: v for k, v in r.items() if k != "elapsed"} for r in csv.DictReader(fh)]
 
-    assert table(a) == table(b)
+    assert_same_results(table(a), table(b))
     assert main(["campaign", str(REF), "--out", str(a), "--resume", "--json", "--no-plots"]) == 0
     resumed = json.loads(capsys.readouterr().out)
     assert (resumed["executed"], resumed["reused"]) == (0, 42)

@@ -223,7 +223,7 @@ def test_two_sign_changes_crossings_match_theory():
     assert c.verdict == "fails"
     num, den = e.model
     w = c.witness["omega"]
-    assert 1.009267 < w < 2.095688 and siso_H(num, den, [w])[0] < 0
+    assert w > 1.009267 and w < 2.095688 and siso_H(num, den, [w])[0] < 0
 
 
 # ------------------------------------------------------------- imaginary-axis poles

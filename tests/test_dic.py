@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -131,11 +129,9 @@ def test_bad_input():
         check_dic(SEED_C, PATH_LM, 0.0)
 
 
-network = pytest.importorskip("nisynth.network") if os.path.exists(
-    os.path.join(os.path.dirname(__file__), "..", "nisynth", "network.py")) else None
+from nisynth import network  # noqa: E402
 
 
-@pytest.mark.skipif(network is None, reason="nisynth.network not available")
 def test_network_removal_and_repair():
     net = network.Network.from_edges(4, [(0, 1), (1, 2), (2, 3)], pinning={0: 1.0})
     rep = check_dic(SEED_C, net, [0.0, 2.0, 2.0, 2.0])

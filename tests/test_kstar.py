@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 from fractions import Fraction
 
 import networkx as nx
@@ -316,11 +315,9 @@ def test_bad_arguments_raise():
 
 
 # ----------------------------------------------------------------------------- with Network
-network = pytest.importorskip("nisynth.network") if os.path.exists(
-    os.path.join(os.path.dirname(__file__), "..", "nisynth", "network.py")) else None
+from nisynth import network  # noqa: E402
 
 
-@pytest.mark.skipif(network is None, reason="nisynth.network not available")
 def test_network_input_matches_array():
     net = network.Network.from_edges(4, [(0, 1), (1, 2), (2, 3)], pinning={0: 1.0})
     ks = kstar(SEED_C, net)
@@ -330,7 +327,6 @@ def test_network_input_matches_array():
     assert kstar(SEED_C, ring).value == pytest.approx(kstar(SEED_C, ring.LM).value, rel=1e-9)
 
 
-@pytest.mark.skipif(network is None, reason="nisynth.network not available")
 def test_network_assumption_violation_raises():
     net = network.Network.from_edges(4, [(0, 1), (2, 3)], pinning={0: 1.0})
     with pytest.raises(AssumptionError):

@@ -84,7 +84,7 @@ def test_reference_is_feasible_point(prob):
     z = np.roots([1, 1, 1])
     assert np.all(z.real < 0) and np.all(-z.real / np.abs(z) >= 0.3)
     assert 5 / 25 == pytest.approx(req.c0[0]) and req.c0[0] == req.c0[1]
-    assert 1 / 2 <= req.hf_gain_cap
+    assert req.hf_gain_cap >= 1 / 2
     assert req.strictness_min == pytest.approx(strictness(REF).value)
 
 

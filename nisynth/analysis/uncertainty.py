@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -125,18 +126,19 @@ class Membership:
                             "vertex_checks": [[p, v] for p, v in self.vertex_checks]})
 
 
-class UncertaintyFamily:
+class UncertaintyFamily(ABC):
     """Base class: a box of parameters and a map to agent models."""
 
     names: tuple[str, ...] = ()
 
     @property
-    def box(self) -> tuple[tuple[float, float], ...]:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abstractmethod
+    def box(self) -> tuple[tuple[float, float], ...]:
+        """The parameter box, one ``(lo, hi)`` per name in :attr:`names`."""
 
-    def delta(self, params: Any) -> Poly:  # pragma: no cover - abstract
+    @abstractmethod
+    def delta(self, params: Any) -> Poly:
         """``delta(s)`` as ``(num, den)`` Fractions (highest power first)."""
-        raise NotImplementedError
 
     def agent(self, params: Any) -> Poly:
         """The agent model ``1/s + delta(s)`` as ``(num, den)``."""
@@ -163,8 +165,9 @@ class UncertaintyFamily:
             out.append((dict(zip(self.names, v)), _certify_ni(self.delta(v))))
         return tuple(out)
 
-    def membership(self) -> Membership:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abstractmethod
+    def membership(self) -> Membership:
+        """Whether every member lies in Theorem 3's class, and why."""
 
 
 @dataclass(frozen=True)
