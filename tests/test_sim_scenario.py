@@ -11,100 +11,13 @@ import pytest
 from nisynth.errors import ProblemError
 from nisynth.network import Network, network_from_dict
 from nisynth.sim import Scenario, formation_offsets, scenario_from_dict, simulate
+from nisynth.stages import PROBLEMS_DIR
 
 CONTROLLER = "[controller]\nname = \"C_ref\"\nnum = [1, 1, 1]\nden = [2, 7, 17, 17, 5]\n"
 
-EXPERIMENT_1 = """
-[problem]
-name = "paper-experiment-1"
-description = "Six robots in a triangle around a virtual target moving in a line (paper 5.1)"
-
-[controller]
-name = "C_ref"
-num = [1, 1, 1]
-den = [2, 7, 17, 17, 5]
-
-[network]
-agents = 6
-shape = "ring"
-pinning = { "0" = 1.0, "3" = 1.0 }
-
-[formation]
-shape = "triangle"
-scale = 0.3
-
-[reference]
-kind = "line"
-start = [0.0, 0.0]
-velocity = [0.01, 0.0]
-t_start = 40.0
-
-[agents]
-model = "unicycle"
-initial = "random"
-arena = [-1.0, 1.0, -0.75, 0.75]
-min_separation = 0.25
-wheel_base = 0.08
-lookahead = 0.05
-max_wheel_speed = 0.3
-
-[simulation]
-t_final = 100.0
-dt = 0.01
-k_fraction = 0.3
-collision = "repulsion"
-safe_radius = 0.1
-repulsion_speed = 1.0
-seed = 7
-"""
-
-EXPERIMENT_2 = """
-[problem]
-name = "paper-experiment-2"
-description = "Four robots in a square; one is lost, three reconfigure into a triangle (paper 5.2)"
-
-[controller]
-name = "C_ref"
-num = [1, 1, 1]
-den = [2, 7, 17, 17, 5]
-
-[network]
-agents = 4
-shape = "ring"
-pinning = { "0" = 1.0 }
-
-[formation]
-shape = "square"
-scale = 0.3
-
-[reference]
-kind = "line"
-start = [-0.5, 0.0]
-velocity = [0.01, 0.0]
-t_start = 30.0
-
-[agents]
-model = "unicycle"
-initial = "random"
-arena = [-1.0, 1.0, -0.75, 0.75]
-min_separation = 0.25
-
-[[events]]
-time = 50.0
-kind = "loss"
-agent = 2
-fault = "hardware"
-reconfigure_after = 2.0
-new_shape = "triangle"
-
-[simulation]
-t_final = 110.0
-dt = 0.01
-k_fraction = 0.5
-collision = "repulsion"
-repulsion_speed = 1.0
-seed = 3
-"""
+# the shipped reference problems: the tests exercise exactly what `nisynth run` simulates
+EXPERIMENT_1 = (PROBLEMS_DIR / "paper_experiment1.toml").read_text()
+EXPERIMENT_2 = (PROBLEMS_DIR / "paper_experiment2.toml").read_text()
 
 GM = 27.28810387          # GM(C/s) of the reference controller (ni-theory 6(g))
 

@@ -474,41 +474,40 @@ def real_axis_crossings(A, B, C, d, rtol: float = DEFAULT_RTOL) -> list[tuple[fl
     -------
     list of (w, estimate, polish)
     """
-    Ap, Bp, Cp, Dp = _phi_realization(A, B, C)
-    wc, sig = _candidates(_pencil_zeros(Ap, Bp, Cp, Dp))
-
     def fun(w):
         v = _resp(A, B, C, d, w)
         with np.errstate(invalid="ignore", divide="ignore"):
             r = v.imag / np.abs(v)
         return np.where(np.isfinite(v), r, np.nan)
 
-    out = []
-    for w, est, how in _classify(fun, _confirm(fun, wc, sig, rtol), rtol):
-        v = _resp(A, B, C, d, np.array([w]))[0]
-        if not np.isfinite(v) or v == 0:
-            continue
-        if abs(v.imag) <= max(rtol, 1e3 * _EPS) * abs(v) or how == "tangent":
-            out.append((w, est, how))
-    return out
+    return _polished_crossings(A, B, C, d, _phi_realization(A, B, C), fun,
+                               lambda v, tol: abs(v.imag) <= tol * abs(v), rtol)
 
 
 def _unit_crossings(A, B, C, d, rtol: float) -> list[tuple[float, float, str]]:
-    Ap, Bp, Cp, Dp = _unit_realization(A, B, C, d)
-    wc, sig = _candidates(_pencil_zeros(Ap, Bp, Cp, Dp))
-
     def fun(w):
         v = _resp(A, B, C, d, w)
         with np.errstate(divide="ignore", invalid="ignore"):
             r = np.log(np.abs(v))
         return np.where(np.isfinite(r), r, np.nan)
 
+    return _polished_crossings(A, B, C, d, _unit_realization(A, B, C, d), fun,
+                               lambda v, tol: abs(math.log(abs(v))) <= tol, rtol)
+
+
+def _polished_crossings(A, B, C, d, pencil_realization, fun, accept, rtol: float
+                        ) -> list[tuple[float, float, str]]:
+    """Crossings of a scalar condition on ``L(jw)``: candidates from the imaginary-axis zeros of
+    ``pencil_realization`` (no grid), confirmed by a sign change of ``fun`` and polished; a root is
+    kept when ``accept(L(jw), tol)`` holds at it (or it is a tangential contact)."""
+    wc, sig = _candidates(_pencil_zeros(*pencil_realization))
+    tol = max(rtol, 1e3 * _EPS)
     out = []
     for w, est, how in _classify(fun, _confirm(fun, wc, sig, rtol), rtol):
         v = _resp(A, B, C, d, np.array([w]))[0]
         if not np.isfinite(v) or v == 0:
             continue
-        if abs(math.log(abs(v))) <= max(rtol, 1e3 * _EPS) or how == "tangent":
+        if how == "tangent" or accept(v, tol):
             out.append((w, est, how))
     return out
 
