@@ -19,6 +19,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread per worker
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import resource  # noqa: E402
 import time  # noqa: E402
 
 DOC = {
@@ -54,6 +55,9 @@ def sweep(n: int) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 1000])
+    ap.add_argument(
+        "--large", type=int, default=0, help="then one campaign of this many scenarios (e.g. 10000)"
+    )
     args = ap.parse_args()
     from distributed import LocalCluster
 
@@ -76,9 +80,14 @@ def main() -> None:
     for n in args.sizes:
         timed(n, "serial", workers=1)
         timed(n, "processes", workers=cores)
+    child_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
         for n in args.sizes:
             timed(n, "dask", dask=cl.scheduler_address)
+        from distributed import Client
+
+        with Client(cl.scheduler_address) as client:
+            dask_rss = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
     for n in args.sizes:
         out = runs[n]
         tabs = [r.table() for _, r in out.values()]
@@ -94,6 +103,20 @@ def main() -> None:
         print(
             f"{'':>9} success rate {out['serial'][1].success_rate:.1%}, {errs} errors; tables equal; "
             f"worker utilization (time inside scenarios / workers x wall): {busy}"
+        )
+    print(
+        f"peak memory per worker: process pool {child_rss:.0f} MB (largest child), "
+        f"LocalCluster {max(dask_rss.values()):.0f} MB, serial (this process) "
+        f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB"
+    )
+    if args.large:
+        t0 = time.perf_counter()
+        res = campaign(prob, sweep(args.large), workers=cores, progress=False)
+        wall = time.perf_counter() - t0
+        print(
+            f"{args.large} scenarios end to end on {cores} processes: {wall:.1f} s "
+            f"({args.large / wall:.1f} scenarios/s), success rate {res.success_rate:.1%}, "
+            f"{sum(r['status'] == 'error' for r in res.rows)} errors"
         )
     print(f"load average during the run: {os.getloadavg()}")
 

@@ -1,19 +1,31 @@
 """Benchmark of the formation simulator against general-purpose integrators (one process).
 
-Same networked LTI system for every method: M single-integrator agents on a ring, agent 0
-pinned, the reference controller C(s) = (s^2+s+1)/((s+1)(2s+1)(s^2+2s+5)) per axis,
-k = 0.3 k*, random initial positions, static target; 60 s simulated, output at 100 Hz.
+Same networked LTI system for every method: M single-integrator agents on a ring with M/10
+random chords (seeded), agents 0 and M/2 pinned, the reference controller
+C(s) = (s^2+s+1)/((s+1)(2s+1)(s^2+2s+5)) per axis, k = 0.3 k* (k* = 27.28810387 / lambda_max(L_M)),
+random initial positions, static target; 60 s simulated, output at 100 Hz.
 
 * nisynth  — ``nisynth.sim.simulate`` (exact: per-mode matrix exponentials for M <= 200, the
-  Chebyshev expansion of the one-step transition map in L_M beyond);
-* RK45     — ``scipy.integrate.solve_ivp`` on the sparse closed loop, rtol 1e-10, atol 1e-12;
+  Chebyshev expansion of the one-step transition map in L_M beyond), metrics included;
+* RK45     — ``scipy.integrate.solve_ivp`` on the sparse closed loop at rtol 1e-6, atol 1e-9
+  (what users run);
 * control  — python-control ``forced_response`` (dense state space).
 
-Columns: wall time (untraced run), ratio to nisynth, max position difference to nisynth, peak
-traced memory of a second, traced run (tracemalloc: numpy and Python allocations; nisynth and
-RK45 only). Slow baselines are skipped where they
-would take minutes (the table says so). Then 100 unicycles with collision avoidance, as a real-time
-factor. Run: ``python benchmarks/simulate.py [--quick]``.
+Columns: wall time (best of ``--repeat`` untraced runs, each on a freshly built scenario and
+network, so no cache carries over), ratio to nisynth, max position difference to nisynth, peak
+traced memory of a further, traced run (tracemalloc: numpy and Python allocations; nisynth and
+RK45 only). Slow baselines are skipped where they would take minutes (the table says so).
+
+After each team size, the output-writing floor: the bytes nisynth writes once (positions and
+inputs) divided by the bandwidth of a first-touch write of an array of the same size, measured
+in this process right after the runs — with NumPy's allocation, as nisynth allocates (huge
+pages requested: fast when the kernel has free huge pages, slow when it must compact memory on
+the fault path), and with ordinary 4 KiB pages for comparison — and the best ratio to RK45 that
+floor allows.
+
+Then 100 unicycles with collision avoidance, as a real-time factor, with the result's
+``min_distance`` (sampled, see :mod:`nisynth.sim.metrics`), the exact minimum over every output
+sample, and the number of barrier-QP failures. Run: ``python benchmarks/simulate.py [--quick]``.
 """
 
 from __future__ import annotations
@@ -26,21 +38,34 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import mmap  # noqa: E402
 import resource  # noqa: E402
-import time
-import tracemalloc
+import time  # noqa: E402
+import tracemalloc  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 C_REF = ([1.0, 1.0, 1.0], [2.0, 7.0, 17.0, 17.0, 5.0])
 GM = 27.28810387
+RK_RTOL, RK_ATOL = 1e-6, 1e-9
+
+
+def network(M: int):
+    """Ring of M agents plus M // 10 random chords (seed 0), agents 0 and M // 2 pinned."""
+    from nisynth.network import Network
+
+    rng = np.random.default_rng(0)
+    edges = {tuple(sorted((i, (i + 1) % M))) for i in range(M)}
+    target = len(edges) + M // 10
+    while len(edges) < target:
+        edges.add(tuple(sorted(int(x) for x in rng.choice(M, 2, replace=False))))
+    return Network.from_edges(M, sorted(edges), {0: 1.0, M // 2: 1.0})
 
 
 def scenario(M: int, **kw):
-    from nisynth.network import Network
     from nisynth.sim import Scenario
 
-    net = Network.ring(M, {0: 1.0})
+    net = network(M)
     lam = net.lambda_max().value
     rng = np.random.default_rng(0)
     return Scenario(
@@ -55,20 +80,24 @@ def scenario(M: int, **kw):
     )
 
 
-def timed(fn, memory: bool = True):
-    """Wall time of an untraced run, then (optionally) the peak traced memory of a second run."""
-    t = time.perf_counter()
-    out = fn()
-    wall = time.perf_counter() - t
+def timed(fn, scenarios, memory: bool = True):
+    """Best wall time of untraced runs (one per scenario), then (optionally) the peak traced
+    memory of one more run (MB)."""
+    best, out = np.inf, None
+    for s in scenarios[:-1] if memory else scenarios:
+        out = None
+        t = time.perf_counter()
+        out = fn(s)
+        best = min(best, time.perf_counter() - t)
     if not memory:
-        return out, wall, float("nan")
+        return out, best, float("nan")
     del out
     tracemalloc.start()
     tracemalloc.reset_peak()
-    out = fn()
+    out = fn(scenarios[-1])
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    return out, wall, peak / 2**20
+    return out, best, peak / 2**20
 
 
 def run_nisynth(scn):
@@ -95,7 +124,7 @@ def run_rk45(scn):
     cl, x0 = _loop(scn)
     A = cl.A
     tg = np.arange(6001) * 0.01
-    sol = solve_ivp(lambda t, x: A @ x, (0, 60.0), x0, method="RK45", t_eval=tg, rtol=1e-10, atol=1e-12)
+    sol = solve_ivp(lambda t, x: A @ x, (0, 60.0), x0, method="RK45", t_eval=tg, rtol=RK_RTOL, atol=RK_ATOL)
     e = (cl.Ce @ sol.y).T.reshape(len(tg), scn.M, 2)
     return e + np.asarray(scn.offsets)
 
@@ -110,9 +139,42 @@ def run_control(scn):
     return r.outputs.T.reshape(len(tg), scn.M, 2) + np.asarray(scn.offsets)
 
 
+def first_touch(nbytes: int, small_pages: bool) -> float:
+    """Seconds to write a fresh array of ``nbytes`` once: NumPy's allocation, or an anonymous
+    mapping with ordinary pages (``MADV_NOHUGEPAGE``)."""
+    n = nbytes // 8
+    t = time.perf_counter()
+    if small_pages:
+        buf = mmap.mmap(-1, n * 8)
+        if hasattr(mmap, "MADV_NOHUGEPAGE"):
+            buf.madvise(mmap.MADV_NOHUGEPAGE)
+        a = np.frombuffer(buf, dtype=np.float64)
+    else:
+        a = np.empty(n)
+    a.fill(1.0)
+    dt = time.perf_counter() - t
+    del a
+    return dt
+
+
+def floor_line(M: int, t_n: float, t_rk: float | None) -> str:
+    nbytes = 2 * 6001 * M * 2 * 8  # positions and inputs, written once
+    t_np = min(first_touch(nbytes, False) for _ in range(3))
+    t_4k = min(first_touch(nbytes, True) for _ in range(3))
+    s = (
+        f"{M:>6} {'floor':>8} {t_np:>10.3f}   {nbytes / 2**20:.0f} MB written once / "
+        f"{nbytes / t_np / 1e9:.2f} GB/s (first-touch, NumPy's allocation; 4 KiB pages: "
+        f"{t_4k:.3f} s, {nbytes / t_4k / 1e9:.2f} GB/s); nisynth = {t_n / t_np:.1f}x floor"
+    )
+    if t_rk is not None:
+        s += f"; RK45 = {t_rk / t_n:.1f}x nisynth, {t_rk / t_np:.1f}x floor (best possible ratio)"
+    return s
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="M = 10, 100, 1000 only")
+    ap.add_argument("--repeat", type=int, default=2, help="untraced runs per method (best is shown)")
     args = ap.parse_args()
     sizes = (10, 100, 1000) if args.quick else (10, 100, 1000, 10000)
     for fn in (run_nisynth, run_rk45, run_control):  # warm-up: imports and first-call costs
@@ -122,9 +184,10 @@ def main() -> None:
         flush=True,
     )
     for M in sizes:
-        scn = scenario(M)
-        ref, t_n, m_n = timed(lambda s=scn: run_nisynth(s))
+        scns = [scenario(M) for _ in range(args.repeat + 1)]  # fresh networks: no shared cache
+        ref, t_n, m_n = timed(run_nisynth, scns)
         print(f"{M:>6} {'nisynth':>8} {t_n:>10.3f} {1.0:>10.1f} {0.0:>13.2e} {m_n:>9.1f}", flush=True)
+        t_rk = None
         for name, fn, limit in (("RK45", run_rk45, 1000), ("control", run_control, 100)):
             if M > limit:
                 why = (
@@ -135,10 +198,20 @@ def main() -> None:
                 )
                 print(f"{M:>6} {name:>8} {why}", flush=True)
                 continue
-            out, t_b, m_b = timed(lambda fn=fn, s=scn: fn(s), memory=name == "RK45")
+            reps = scns if name == "RK45" else scns[:1]
+            out, t_b, m_b = timed(fn, reps, memory=name == "RK45")
             diff = float(np.max(np.abs(out - ref)))
+            if name == "RK45":
+                t_rk = t_b
             print(f"{M:>6} {name:>8} {t_b:>10.3f} {t_b / t_n:>10.1f} {diff:>13.2e} {m_b:>9.1f}", flush=True)
+        print(floor_line(M, t_n, t_rk), flush=True)
         del ref
+    unicycles()
+    print(f"process max RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+
+
+def unicycles() -> None:
+    """100 unicycles on a ring, random start, polygon formation (the same scenarios as ever)."""
     from nisynth.network import Network
     from nisynth.sim import Scenario, formation_offsets, simulate
     from nisynth.sim.scenario import _random_layout
@@ -148,6 +221,7 @@ def main() -> None:
     off = formation_offsets("polygon", M, 2.0)
     rng = np.random.default_rng(1)
     p0 = _random_layout(M, np.array([-3.0, 3.0, -3.0, 3.0]), 0.25, rng)
+    iu = np.triu_indices(M, 1)
     for coll in ("repulsion", "cbf"):
         scn = Scenario(
             C_REF,
@@ -157,18 +231,25 @@ def main() -> None:
             model="unicycle",
             collision=coll,
             initial_positions=p0,
-            initial_headings=rng.uniform(-np.pi, np.pi, M),
+            initial_headings=rng.uniform(-np.pi, np.pi, M),  # drawn per run, as before
             t_final=60.0,
             dt=0.01,
         )
-        res, wall, mem = timed(lambda s=scn: simulate(s), memory=False)
+        t = time.perf_counter()
+        res = simulate(scn)
+        wall = time.perf_counter() - t
+        P = res.positions
+        exact = min(
+            float(np.sqrt(((P[k : k + 100, iu[0]] - P[k : k + 100, iu[1]]) ** 2).sum(-1)).min())
+            for k in range(0, len(P), 100)
+        )
         print(
             f"100 unicycles, collision={coll}: {wall:.2f} s for 60 s simulated -> "
             f"{60 / wall:.1f}x real time, "
-            f"min distance {res.metrics.min_distance:.3f} m, QP failures {len(res.qp_failures)}",
+            f"min distance {res.metrics.min_distance:.3f} m (every sample: {exact:.4f} m), "
+            f"QP failures {len(res.qp_failures)}",
             flush=True,
         )
-    print(f"process max RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 
 if __name__ == "__main__":

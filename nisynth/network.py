@@ -18,10 +18,16 @@ holds iff ``L_M = L_M^T > 0``:
 
 :meth:`Network.check` names the agents that break it (connected components by
 ``scipy.sparse.csgraph``, cached). :meth:`Network.lambda_max` and :meth:`Network.lambda_min`
-return brackets: a Rayleigh quotient on one side, and on the other a floating-point Cholesky /
-LDL^T inertia proof with a rounding-error bound or, for ``lambda_max`` of large networks, a
-block-residual bound with a randomized Lanczos gap guard (:func:`lanczos_lambda_max`; the
-method string says which).
+return brackets: a Rayleigh quotient on one side (deterministic), and on the other a
+floating-point Cholesky / LDL^T inertia proof with a rounding-error bound (deterministic) or,
+for ``lambda_max`` of large networks, a block-residual bound with a randomized Lanczos gap
+guard (:func:`lanczos_lambda_max`; probability ``>= 1 - delta``; the method string says which).
+
+Large networks are built in time and memory linear in the edges, whatever the input: edge
+lists and arrays, SciPy sparse adjacency matrices and networkx graphs are read by vectorized
+(or C-level) code, checked, and ``L_M`` is assembled once, in canonical CSR form, from the
+sorted edge arrays (:func:`_sym_csr`); malformed input falls back to the edge-by-edge readers,
+whose error messages name the offending edge or agent.
 
 :func:`networked` composes a homogeneous agent (or controller) model ``G`` with a network
 into ``L_M (x) G`` (paper, Lemma 1), which :func:`nisynth.certify` certifies structurally.
@@ -32,13 +38,17 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import chain
 from numbers import Integral, Real
+from operator import itemgetter, methodcaller
 from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
+from scipy.linalg.blas import daxpy as _axpy
+from scipy.linalg.blas import dnrm2 as _nrm2
 
 from .errors import ArgumentError, AssumptionError, NetworkError, ProblemError
 from .lti import LTISystem, as_system, readonly
@@ -67,8 +77,9 @@ DENSE_BOUND_MAX = 1000
 DENSE_LMAX_MAX = 200
 #: ``lambda_max(method="auto")`` uses the sparse LDL^T certificate up to this many agents
 LDL_AUTO_MAX = 2000
-#: an unresolved Lanczos gap guard falls back to LDL^T up to this many agents (else Gershgorin)
-LDL_FALLBACK_MAX = 10000
+#: an unresolved Lanczos gap guard falls back to LDL^T up to this many agents; above, to the
+#: smaller of Gershgorin's bound and the guard's own (probabilistic) block bound, both linear-time
+LDL_FALLBACK_MAX = 5000
 #: Kuczynski-Wozniakowski constant of the Lanczos failure-probability bound
 _KW_C = 1.648
 #: default failure probability of the randomized gap guard of the Lanczos bracket
@@ -116,9 +127,9 @@ def _as_weight(x: Any, what: str) -> float:
 
 def _edges_fast(M: int, edges: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Vectorized reading of a numeric ``(k, 2)`` / ``(k, 3)`` edge array (or list of equal-length
-    numeric tuples): ``(i, j, w)`` with ``i < j``, duplicates merged. ``None`` when the input is
-    not such an array or breaks a rule; the caller then reads it edge by edge, which names the
-    offending edge in its error message."""
+    numeric tuples): ``(i, j, w)`` with ``i < j``, sorted by ``(i, j)``, duplicates merged.
+    ``None`` when the input is not such an array or breaks a rule; the caller then reads it edge
+    by edge, which names the offending edge in its error message."""
     if isinstance(edges, np.ndarray):
         arr = edges
     elif isinstance(edges, (list, tuple)):
@@ -128,7 +139,7 @@ def _edges_fast(M: int, edges: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]
             arr = np.asarray(edges)
         except (ValueError, TypeError):
             return None
-        if arr.ndim == 2 and arr.shape[1] == 3 and bool in set(map(type, (e[2] for e in edges))):
+        if arr.ndim == 2 and arr.shape[1] == 3 and bool in set(map(type, map(itemgetter(2), edges))):
             return None  # a boolean is not a weight
     else:
         return None
@@ -140,25 +151,158 @@ def _edges_fast(M: int, edges: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     if arr.dtype.kind == "f":
         if not np.all(np.isfinite(ab)) or not np.all(ab == np.round(ab)):
             return None
-    ab = ab.astype(np.int64)
-    a, b = ab[:, 0], ab[:, 1]
-    if a.size and (a.min() < 0 or b.min() < 0 or a.max() >= M or b.max() >= M or np.any(a == b)):
-        return None
+    a = ab[:, 0].astype(np.int64)
+    b = ab[:, 1].astype(np.int64)
+    if a.size:
+        if np.all(a < b):
+            lo, hi = a, b
+        elif np.any(a == b):
+            return None  # a self-loop
+        else:
+            lo, hi = np.minimum(a, b), np.maximum(a, b)
+        if lo.min() < 0 or hi.max() >= M:
+            return None
+    else:
+        lo, hi = a, b
     w = arr[:, 2].astype(float) if arr.shape[1] == 3 else np.ones(len(a))
     if not np.all(np.isfinite(w)) or np.any(w < 0):
         return None
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
     key = lo * M + hi
-    order = np.argsort(key, kind="stable")
-    key, lo, hi, w = key[order], lo[order], hi[order], w[order]
-    first = np.ones(len(key), dtype=bool)
-    first[1:] = key[1:] != key[:-1]
-    if not np.all(first):
-        grp = np.cumsum(first) - 1
-        if np.any(w != w[first][grp]):
-            return None  # the same edge with different weights: let the loop name it
-        lo, hi, w = lo[first], hi[first], w[first]
+    if key.size > 1 and not np.all(key[1:] > key[:-1]):  # not already sorted without repeats
+        order = np.argsort(key)
+        key, lo, hi, w = key[order], lo[order], hi[order], w[order]
+        first = np.ones(len(key), dtype=bool)
+        first[1:] = key[1:] != key[:-1]
+        if not np.all(first):
+            grp = np.cumsum(first) - 1
+            if np.any(w != w[first][grp]):
+                return None  # the same edge with different weights: let the loop name it
+            lo, hi, w = lo[first], hi[first], w[first]
     return lo, hi, w
+
+
+def _num_types(types: Iterable[type], *, ints_only: bool) -> bool:
+    """Whether every type is a (numpy) integer or, unless ``ints_only``, real float type; booleans
+    are not numbers here."""
+    ok = (Integral, np.integer) if ints_only else (Integral, np.integer, float, np.floating)
+    return all(issubclass(t, ok) and not issubclass(t, (bool, np.bool_)) for t in types)
+
+
+def _upper_from_csr(S: sps.csr_matrix) -> tuple[int, np.ndarray, np.ndarray, np.ndarray] | None:
+    """``(M, i, j, w)``, the strictly upper entries (sorted by ``(i, j)``, zeros dropped) of a square,
+    finite, non-negative, exactly symmetric CSR matrix with a zero diagonal; ``None`` when ``S``
+    is anything else (the caller then produces the precise error message). Linear in nnz: the
+    symmetry test compares the canonical CSR of ``S`` with that of its transpose."""
+    if S.shape[0] != S.shape[1] or S.shape[0] < 1 or S.dtype.kind not in "iuf":
+        return None
+    M = S.shape[0]
+    if not S.has_canonical_format:
+        S = S.copy()
+        S.sum_duplicates()
+    data = np.asarray(S.data, dtype=float)
+    if not np.all(np.isfinite(data)) or (data.size and data.min() < 0):
+        return None
+    indptr, cols = S.indptr, S.indices
+    rows = np.repeat(np.arange(M, dtype=cols.dtype), np.diff(indptr))
+    if np.any((rows == cols) & (data != 0)):
+        return None  # a self-loop
+    T = S.T.tocsr()  # canonical (counting sort)
+    if not (
+        np.array_equal(T.indptr, indptr)
+        and np.array_equal(T.indices, cols)
+        and np.array_equal(np.asarray(T.data, dtype=float), data)
+    ):
+        return None
+    up = (cols > rows) & (data != 0)
+    return M, rows[up].astype(np.int64), cols[up].astype(np.int64), data[up]
+
+
+def _networkx_upper(
+    G: Any, nodes: list, idx: dict, weight: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Edges ``(i, j, w)`` (node indices in ``nodes`` order, ``i < j``, sorted) of an undirected
+    networkx ``Graph``, read from its adjacency dicts by C-level iteration (``map``, ``chain``,
+    ``itemgetter``: no Python code per edge; each edge's data dict, shared by both directions, is
+    read once). ``None`` for anything unusual (non-dict adjacency, a weight that is not a real
+    number, a negative or non-finite weight, a self-loop, an asymmetric adjacency), which the
+    caller then reads through ``networkx.to_scipy_sparse_array`` and its checks."""
+    adj = getattr(G, "_adj", None)
+    if type(adj) is not dict or len(adj) != len(nodes):
+        return None
+    n = len(nodes)
+    try:
+        nbrs = list(map(adj.__getitem__, nodes))
+        if set(map(type, nbrs)) != {dict}:
+            return None
+        deg = np.fromiter(map(len, nbrs), np.int64, count=n)
+        nnz = int(deg.sum())
+        keys = chain.from_iterable(nbrs)
+        if nodes == list(range(n)):
+            cols = np.fromiter(keys, np.int64, count=nnz)
+        else:
+            cols = np.fromiter(map(idx.__getitem__, keys), np.int64, count=nnz)
+        rows = np.repeat(np.arange(n, dtype=np.int64), deg)
+        up = cols > rows
+        sel = np.flatnonzero(up)
+        if cols.size and (cols.min() < 0 or cols.max() >= n or np.any(cols == rows)):
+            return None  # a self-loop: the slow path names it
+        if 2 * sel.size != nnz:
+            return None  # not symmetric
+        if weight is None or not any(map(len, chain.from_iterable(map(dict.values, nbrs)))):
+            w = np.ones(sel.size)  # no edge has any attribute (an unweighted graph)
+        elif sel.size:
+            data = list(chain.from_iterable(map(dict.values, nbrs)))
+            half = itemgetter(*sel.tolist())(data) if sel.size > 1 else (data[int(sel[0])],)
+            try:
+                vals = list(map(itemgetter(weight), half))
+            except KeyError:  # some edge without the attribute: it weighs 1
+                vals = list(map(methodcaller("get", weight, 1), half))
+            if not all(
+                issubclass(t, (Integral, np.integer, float, np.floating)) for t in set(map(type, vals))
+            ):
+                return None  # strings, None, complex...: the slow path raises as it always did
+            w = np.array(vals, dtype=float)
+        else:
+            w = np.zeros(0)
+    except (KeyError, TypeError, ValueError, OverflowError):
+        return None
+    if not np.all(np.isfinite(w)) or np.any(w < 0):
+        return None
+    i, j = rows[sel], cols[sel]
+    keep = w != 0
+    if not np.all(keep):
+        i, j, w = i[keep], j[keep], w[keep]
+    key = i * n + j
+    if key.size > 1 and not np.all(key[1:] > key[:-1]):
+        order = np.argsort(key)
+        i, j, w = i[order], j[order], w[order]
+    return i, j, w
+
+
+def _sym_csr(
+    M: int, i: np.ndarray, j: np.ndarray, w: np.ndarray, diag: np.ndarray | None, sign: float
+) -> sps.csr_matrix:
+    """Canonical read-only CSR of ``diag(diag) + sign * (U + U^T)`` where ``U`` holds the weights
+    ``w`` at ``(i, j)`` (``i < j``, sorted by ``(i, j)``, no repeats), in one linear-time pass:
+    the COO to CSR conversion is a stable counting sort by row, so feeding it the left parts
+    ``(j, i)`` (in edge order, hence by increasing column within a row), then the diagonal, then
+    the right parts ``(i, j)`` gives sorted rows without a sort. Zero diagonal entries are left
+    out."""
+    it = np.int32 if 2 * len(i) + M < np.iinfo(np.int32).max else np.int64
+    ii, jj = i.astype(it), j.astype(it)
+    sw = w * sign if sign != 1.0 else w
+    if diag is not None:
+        dk = np.flatnonzero(diag).astype(it)
+        rows = np.concatenate([jj, dk, ii])
+        cols = np.concatenate([ii, dk, jj])
+        data = np.concatenate([sw, diag[dk], sw])
+    else:
+        rows, cols, data = np.concatenate([jj, ii]), np.concatenate([ii, jj]), np.concatenate([sw, sw])
+    m = sps.coo_matrix((data, (rows, cols)), shape=(M, M)).tocsr()
+    m.has_canonical_format = True
+    for arr in (m.data, m.indices, m.indptr):
+        arr.setflags(write=False)
+    return m
 
 
 # ============================================================ certified eigen-bounds
@@ -178,8 +322,10 @@ class EigBound:
         bound; ``"rayleigh+lanczos-gap"`` (``lambda_max`` only) is a proven block-residual
         bound whose gap condition is established by a randomized Lanczos guard, so ``hi``
         holds with probability ``>= 1 - delta`` over the guard's random start (``delta`` in
-        ``detail``); ``"rayleigh+gershgorin"`` / ``"rayleigh+structural"`` are proven but loose
-        fallbacks. The Rayleigh side is always a deterministic proof.
+        ``detail``); ``"rayleigh+lanczos-kw"`` is the same block bound when no gap could be
+        shown (probabilistic in the same way, loose); ``"rayleigh+gershgorin"`` /
+        ``"rayleigh+structural"`` are deterministic but loose fallbacks. The Rayleigh side is
+        always a deterministic proof.
     detail : str
         How each side was proven (and, for a fallback, why the faster route did not certify).
     """
@@ -310,6 +456,19 @@ def extreme_bound(
             scale = float(np.max(abs(A) @ np.ones(n)))
             g = gershgorin if gershgorin is not None else scale
             rho, rnd = info["rayleigh"], info["rounding"]
+            kw = info.get("hi_any", math.inf)
+            if kw < g:
+                return EigBound(
+                    rho,
+                    rho - rnd,
+                    max(kw, rho),
+                    "rayleigh+lanczos-kw",
+                    f"lo: Rayleigh quotient (rounding {rnd:.1e}; deterministic); hi: block bound "
+                    f"lambda_max([[theta, r], [r, beta_hat]]) with the guard's beta_hat >= the top of "
+                    f"the complement of the block, which holds with probability >= 1 - {delta:.0e} "
+                    f"(Kuczynski-Wozniakowski; loose: no gap shown; tighter than Gershgorin "
+                    f"{g:.6g}){note}",
+                )
             return EigBound(
                 rho,
                 rho - rnd,
@@ -385,14 +544,15 @@ def extreme_bound(
     )
 
 
-def _rayleigh(A: Any, x: np.ndarray, row_nnz: int) -> tuple[float, float, float]:
+def _rayleigh(A: Any, x: np.ndarray, row_nnz: int, absA: Any = None) -> tuple[float, float, float]:
     """Rayleigh quotient ``rho``, its rounding bound, and the residual ``||A x - rho x||/||x||``."""
     x = np.asarray(x, dtype=float).ravel()
     Ax = A @ x
     xx = float(x @ x)
     rho = float(x @ Ax) / xx
     absx = np.abs(x)
-    rnd = _gamma(row_nnz + x.size + 2) * float(absx @ (abs(A) @ absx)) / xx * 2.0
+    absA = abs(A) if absA is None else absA
+    rnd = _gamma(row_nnz + x.size + 2) * float(absx @ (absA @ absx)) / xx * 2.0
     r = float(np.linalg.norm(Ax - rho * x)) / math.sqrt(xx)
     return rho, rnd, r
 
@@ -418,6 +578,64 @@ def _two_by_two(theta: float, r: float, beta: float) -> float:
     return 0.5 * (theta + beta) + math.hypot(0.5 * (theta - beta), r)
 
 
+def _guard_L(n: int, delta: float) -> float:
+    """``ln(1.648 sqrt(n) / delta)``: the Kuczynski-Wozniakowski exponent (:func:`_kw_eps`)."""
+    return math.log(_KW_C * math.sqrt(max(n, 1)) / delta)
+
+
+def _guard_recurrence(A: Any, Xt: np.ndarray, q0: np.ndarray):
+    """The Lanczos recurrence on ``P A P`` (``P = I - X X^T``, ``Xt = X^T``) from the unit vector
+    ``q0 ⊥ X``: yields ``(q_k, alpha_k, beta_k)`` for k = 1, 2, ... (``beta_k`` the norm of the
+    next residual). Deterministic: replaying it from the same ``q0`` gives the same vectors,
+    which is how a Ritz vector of the guard is formed without storing its basis."""
+    p = Xt.shape[0]
+
+    def proj(v: np.ndarray) -> np.ndarray:
+        c = Xt @ v
+        for k in range(p):
+            v = _axpy(Xt[k], v, a=-c[k])
+        return v
+
+    q = q0
+    q_prev = None
+    b_prev = 0.0
+    while True:
+        w = proj(A @ q)
+        a = float(q @ w)
+        w = _axpy(q, w, a=-a)
+        if q_prev is not None:
+            w = _axpy(q_prev, w, a=-b_prev)
+        w = _axpy(q, w, a=-float(q @ w))  # local re-orthogonalization (keeps the recurrence tidy)
+        b = _nrm2(w)
+        yield q, a, b
+        if b <= 1e-300:
+            return
+        w *= 1.0 / b
+        q_prev, q, b_prev = q, w, b
+
+
+def _guard_looks(dim: int, kmax: int, delta: float, theta: float, pad: float, beta_est: float) -> list[int]:
+    """The steps at which the gap guard looks at its Ritz value, fixed before it starts (the
+    union bound is over them). With an estimate ``beta_est`` of the top of the complement (the
+    next Ritz value of the run that made the block, independent of the guard's start), the first
+    look is where ``beta_est`` would just be shown below ``theta`` and the next ones 15% apart;
+    without one, every 8 steps."""
+    looks: set[int] = {kmax}
+    if 0 <= beta_est < theta:
+        g = 1 - (beta_est * (1 + 1e-3) + pad) / theta
+        if g > 0:
+            L = _guard_L(dim, delta / 24)
+            k0 = max(2, math.ceil((L / math.sqrt(g) + 3) / 2))
+            k = float(k0)
+            while k < kmax:
+                looks.add(int(round(k)))
+                k *= 1.15
+            if k0 < kmax:
+                return sorted(looks)
+    looks.update(range(8, kmax, 8))
+    return sorted(looks)
+
+
 def _deflated_lanczos(
     A: Any,
     X: np.ndarray,
@@ -426,99 +644,180 @@ def _deflated_lanczos(
     delta: float,
     rng: np.random.Generator,
     kmax: int,
-    every: int,
     target: float,
     pad: float,
-) -> tuple[float, float, int, float, float]:
-    """Plain Lanczos on ``B = P A P`` (``P = I - X X^T``) from ``P g``, g standard normal.
+    tol: float = 1e-7,
+    beta_est: float = math.nan,
+    resolve: bool = True,
+) -> dict:
+    """The gap guard: plain Lanczos on ``B = P A P`` (``P = I - X X^T``) from ``P g``, g standard
+    normal (:func:`_guard_recurrence`).
 
-    Every ``every`` steps the largest Ritz value ``xi`` gives, with the per-look failure
-    probability ``delta`` (the caller divides its budget by the number of looks),
-    ``lambda_max(B) <= beta_hat = xi / (1 - eps_k) + pad`` (:func:`_kw_eps`); it stops as soon
-    as the block bound ``_two_by_two(theta, r, beta_hat)`` is within ``target`` of ``theta``.
-    Returns ``(hi, beta_hat, k, eps_k, xi)`` of the last look.
+    At each of the steps fixed by :func:`_guard_looks` the largest Ritz value ``xi`` gives,
+    with failure probability ``delta / (number of looks)``, ``lambda_max(B) <= beta_hat =
+    xi / (1 - eps_k) + pad`` (:func:`_kw_eps`). It stops as soon as ``beta_hat < theta`` and the
+    block bound ``_two_by_two(theta, r, beta_hat)`` is within ``target`` of ``theta``, or within
+    twice the best any later look could give (``theta - beta_hat >= (theta - xi) / 2``: since
+    ``xi <= beta``, no look can get closer than ``xi``).
+
+    Once ``xi / (1 - eps_kmax) + pad >= theta`` no later look can show a gap (the Ritz values
+    only grow, ``eps`` only shrinks, and ``xi <= beta`` is deterministic). If ``resolve``, the
+    run then also tries to converge its own top Ritz pair (residual estimate ``<= tol *
+    theta``): a direction of the complement that blocks the gap (a missed copy of a repeated top
+    eigenvalue, or the true top eigenvector when the block missed it), which the caller adds to
+    the block. Either way the remaining looks still tighten ``hi_any``.
+
+    Returns a dict: ``hi, beta_hat, steps, eps, xi`` of the best look with ``beta_hat < theta``
+    (``hi = inf`` if none), ``hi_any`` (the smallest block bound over all looks, valid with the
+    same probability whether or not a gap was shown), ``last = (beta_hat, k)`` of the last look,
+    ``looks`` (their number) and ``absorb = (s, q0)`` (the top eigenvector of the guard's
+    tridiagonal and its start, for :func:`_guard_ritz`) or ``None``.
     """
-    import scipy.linalg as _sla
-
     n = A.shape[0]
     p = X.shape[1]
     dim = n - p
-
-    def proj(v: np.ndarray) -> np.ndarray:
-        return v - X @ (X.T @ v)
-
-    q = proj(rng.standard_normal(n))
-    q = proj(q)
-    q /= np.linalg.norm(q)
-    q_prev = np.zeros(n)
-    b_prev = 0.0
-    al: list[float] = []
-    be: list[float] = []
-    best = (math.inf, math.inf, 0, math.inf, math.nan)
+    Xt = np.ascontiguousarray(X.T)
+    q0 = rng.standard_normal(n)
+    for _ in range(2):
+        c = Xt @ q0
+        for k in range(p):
+            q0 = _axpy(Xt[k], q0, a=-c[k])
+    q0 /= _nrm2(q0)
     kmax = max(2, min(kmax, dim))
-    for k in range(1, kmax + 1):
-        w = proj(A @ q)
-        a = float(q @ w)
-        w -= a * q + b_prev * q_prev
-        w -= float(q @ w) * q  # local re-orthogonalization (keeps the recurrence tidy)
-        b = float(np.linalg.norm(w))
-        al.append(a)
+    looks = _guard_looks(dim, kmax, delta, theta, pad, beta_est)
+    look_at = set(looks)
+    d_look = delta / len(looks)
+    al = np.empty(kmax)
+    be = np.empty(kmax)
+    out: dict = {
+        "hi": math.inf,
+        "beta_hat": math.inf,
+        "steps": 0,
+        "eps": math.inf,
+        "xi": math.nan,
+        "hi_any": math.inf,
+        "last": (math.inf, 0),
+        "absorb": None,
+        "looks": len(looks),
+    }
+    eps_last = _kw_eps(dim, kmax, d_look)
+    proving, resolving = True, False
+    for k, (_, a, b) in enumerate(_guard_recurrence(A, Xt, q0), start=1):
+        al[k - 1] = a
         last = k == kmax or b <= 1e-300
-        if k >= 2 and (k % every == 0 or last):
+        if resolving and (k % 8 == 0 or last):
+            th, S = sla.eigh_tridiagonal(al[:k], be[: k - 1], select="i", select_range=(k - 1, k - 1))
+            if b * abs(S[-1, 0]) <= tol * max(abs(float(th[0])), theta):
+                out["absorb"] = (S[:, 0].copy(), q0)
+                return out
+        if k >= 2 and (k in look_at or last):
             xi = float(
-                _sla.eigvalsh_tridiagonal(
-                    np.array(al), np.array(be), select="i", select_range=(k - 1, k - 1)
-                )[0]
+                sla.eigvalsh_tridiagonal(al[:k], be[: k - 1], select="i", select_range=(k - 1, k - 1))[0]
             )
-            eps = _kw_eps(dim, k, delta)
+            eps = _kw_eps(dim, k, d_look)
             if eps < 1:
                 bh = max(xi, 0.0) / (1 - eps) + pad
                 hi = _two_by_two(theta, r, bh)
-                if hi < best[0]:
-                    best = (hi, bh, k, eps, xi)
-                if bh < theta and hi - theta <= target:
-                    return best
+                out["hi_any"] = min(out["hi_any"], hi)
+                out["last"] = (bh, k)
+                if bh < theta and hi < out["hi"]:
+                    out.update(hi=hi, beta_hat=bh, steps=k, eps=eps, xi=xi)
+                if bh < theta and (hi - theta <= target or theta - bh >= 0.5 * (theta - xi)):
+                    return out
+            if proving and eps_last < 1 and max(xi, 0.0) / (1 - eps_last) + pad >= theta:
+                if math.isfinite(out["hi"]):
+                    return out  # a gap was shown earlier: keep that look
+                proving, resolving = False, resolve  # hopeless: no look can show a gap now
         if last:
             break
-        be.append(b)
-        q_prev, q = q, w / b
-        b_prev = b
-    return best
+        be[k - 1] = b
+    return out
 
 
-def _lanczos_ritz(A: Any, p: int, rng: np.random.Generator, tol: float, mmax: int = 150) -> np.ndarray | None:
-    """Top ``p`` Ritz vectors of ``A`` from a plain Lanczos run (random start, basis kept, no
-    re-orthogonalization), stopped when the usual residual estimates ``b_m |s_mi|`` of the top
-    ``p`` Ritz pairs fall below ``tol * theta_1`` or after ``mmax`` steps. Only an estimate:
-    every bound built on the vectors is re-verified from explicit residuals, so a poor block
-    costs a fallback, not a wrong bracket. ``None`` on an early breakdown."""
-    import scipy.linalg as _sla
+def _guard_ritz(A: Any, X: np.ndarray, s: np.ndarray, q0: np.ndarray) -> np.ndarray:
+    """The guard's Ritz vector ``sum_k s_k q_k``, by replaying its recurrence from ``q0``."""
+    Xt = np.ascontiguousarray(X.T)
+    y = np.zeros(A.shape[0])
+    for k, (q, _, _) in enumerate(_guard_recurrence(A, Xt, q0)):
+        y = _axpy(q, y, a=float(s[k]))
+        if k + 1 == len(s):
+            break
+    return y
 
+
+def _lanczos_ritz(
+    A: Any, p: int, rng: np.random.Generator, tol: float, mmax: int = 150, stats: dict | None = None
+) -> np.ndarray | None:
+    """Ritz vectors of the top of the spectrum of ``A`` from a plain Lanczos run (random start,
+    basis kept); ``None`` if it breaks down at once.
+
+    The top Ritz pair's residual estimate ``b_m |s_m1|`` is checked at every step. Once it is
+    below ``tol * theta_1`` the run stops if the top ``p`` pairs have converged, or if the gap
+    guard that follows is predicted to be cheap for the top pair alone: about
+    ``ln(1.648 sqrt(n) / delta) / (2 sqrt(1 - theta_2 / theta_1))`` steps, at most twice the
+    steps spent here (and at least 40). Otherwise it goes on (up to ``mmax`` steps) so that a
+    close second eigenvalue can join the block, orthogonalizing each new Lanczos vector against
+    the converged top Ritz vector (selective orthogonalization, Parlett-Scott: without it the
+    recurrence would grow copies of the converged pair). Only an estimate: every bound built on
+    the vectors is re-verified from explicit residuals, so a poor block costs a fallback, not a
+    wrong bracket. ``stats["next"]`` receives the Ritz value below the block (an estimate of the
+    top of its complement, for :func:`_guard_looks`).
+    """
     n = A.shape[0]
-    mmax = min(mmax, n - 1)
-    V = np.empty((mmax + 1, n))
+    mmax = max(1, min(mmax, n - 1))
     q = rng.standard_normal(n)
-    V[0] = q / np.linalg.norm(q)
-    al: list[float] = []
-    be: list[float] = []
+    V = [q / _nrm2(q)]  # the Lanczos vectors (each freshly allocated by A @ v, kept as is)
+    al = np.empty(mmax)
+    be = np.empty(mmax)
     b_prev = 0.0
+    L = _guard_L(n, LANCZOS_DELTA / 64)
+    Yc: np.ndarray | None = None  # converged top Ritz vector, for selective orthogonalization
+
+    def ritz(S: np.ndarray) -> np.ndarray:
+        Y = np.zeros((S.shape[1], n))
+        for k in range(S.shape[0]):
+            for c in range(S.shape[1]):
+                Y[c] = _axpy(V[k], Y[c], a=S[k, c])
+        return Y.T
+
     for m in range(1, mmax + 1):
-        w = A @ V[m - 1]
-        a = float(V[m - 1] @ w)
-        w -= a * V[m - 1]
+        v = V[m - 1]
+        w = A @ v
+        a = float(v @ w)
+        w = _axpy(v, w, a=-a)
         if m > 1:
-            w -= b_prev * V[m - 2]
-        b = float(np.linalg.norm(w))
-        al.append(a)
-        if m >= p + 2 and (m % 10 == 0 or m == mmax or b <= 1e-300):
-            th, S = _sla.eigh_tridiagonal(np.array(al), np.array(be), select="i", select_range=(m - p, m - 1))
+            w = _axpy(V[m - 2], w, a=-b_prev)
+        if Yc is not None:
+            w = _axpy(Yc, w, a=-float(Yc @ w))
+        b = _nrm2(w)
+        al[m - 1] = a
+        final = m == mmax or b <= 1e-300
+        # convergence checks: every step at first, then every 2nd / 4th (a check costs about a
+        # product with a sparse matrix of 10^4 - 10^5 nonzeros)
+        if final or (m >= 2 and (m <= 10 or (m <= 40 and m % 2 == 0) or m % 4 == 0)):
+            top = min(p + 1, m)
+            th, S = sla.eigh_tridiagonal(al[:m], be[: m - 1], select="i", select_range=(m - top, m - 1))
+            th, S = th[::-1], S[:, ::-1]  # descending
             est = b * np.abs(S[-1, :])
-            if np.all(est <= tol * max(abs(th[-1]), 1e-300)) or b <= 1e-300 or m == mmax:
-                return V[:m].T @ S  # at m == mmax: not converged, still usable (re-verified)
+            t1 = max(abs(th[0]), 1e-300)
+            if est[0] <= tol * t1 or final:
+                nconv = 1
+                while nconv < min(p, top) and est[nconv] <= tol * t1:
+                    nconv += 1
+                cheap = top < 2 or L / (2 * math.sqrt(max(1 - th[1] / t1, 1e-300))) <= 2 * max(m, 20)
+                if final or nconv >= p or cheap:
+                    if stats is not None:
+                        stats["next"] = float(th[nconv]) if nconv < top else math.nan
+                        stats["steps"] = m
+                    return ritz(S[:, :nconv])
+                if Yc is None:
+                    y = ritz(S[:, :1])[:, 0]
+                    Yc = y / _nrm2(y)
         if b <= 1e-300:
             return None
-        be.append(b)
-        V[m] = w / b
+        be[m - 1] = b
+        w *= 1.0 / b
+        V.append(w)
         b_prev = b
     return None
 
@@ -535,36 +834,54 @@ def lanczos_lambda_max(
 ) -> tuple[EigBound | None, dict]:
     """Lanczos bracket of ``lambda_max`` of a sparse symmetric positive semidefinite ``A``.
 
-    Steps (``p = block`` Ritz vectors):
+    Cost: about ``(ln(1/tol) + ln(1.648 sqrt(n) / delta)) / (2 sqrt(g))`` products with ``A``
+    (``g`` the relative gap below the block) plus O(n) work per product; memory O(nnz + m n)
+    for the ``m <= 150`` Lanczos vectors of step 1.
 
-    1. A plain Lanczos run from a random start (:func:`_lanczos_ritz`; on a retry
-       ``scipy.sparse.linalg.eigsh`` with a block of ``2p``) gives ``p`` Ritz vectors; ``X``
-       (n x p) is their QR orthonormalization, ``Theta = X^T A X``, ``R = A X - X Theta`` (formed explicitly).
-    2. **Lower bound (proven).** ``y = X s`` for the top eigenvector s of ``Theta``; its
+    Steps (at most ``p = block`` Ritz vectors):
+
+    1. A plain Lanczos run from a random start (:func:`_lanczos_ritz`, stopped as soon as the
+       top Ritz pair has converged and the guard of step 4 is predicted to be cheap) gives up
+       to ``p`` Ritz vectors;
+       ``X`` (n x p) is their QR orthonormalization, ``Theta = X^T A X``, ``R = A X - X Theta``
+       (formed explicitly).
+    2. **Lower bound (deterministic).** ``y = X s`` for the top eigenvector s of ``Theta``; its
        Rayleigh quotient minus a rounding bound is ``<= lambda_max`` (Courant-Fischer).
-    3. **Block bound (proven).** For a unit vector ``z = X a + w`` with ``w ⊥ X``:
-       ``z^T A z = a^T Theta a + 2 a^T R^T w + w^T A w <= theta ||a||^2 + 2 r ||a|| ||w|| +
-       beta ||w||^2``, with ``theta = lambda_max(Theta)``, ``r = ||R||_2 <= ||R||_F`` and
-       ``beta = lambda_max`` of ``A`` compressed to ``X^⊥``; hence ``lambda_max(A) <=
-       lambda_max([[theta, r], [r, beta]]) <= theta + r^2 / (theta - beta)`` when
-       ``beta < theta``. ``theta``, ``r`` enter with rounding bounds, plus a pad for the
-       departure of X from orthonormality (first order).
+    3. **Block bound (deterministic, given beta).** For a unit vector ``z = X a + w`` with
+       ``w ⊥ X``: ``z^T A z = a^T Theta a + 2 a^T R^T w + w^T A w <= theta ||a||^2 +
+       2 r ||a|| ||w|| + beta ||w||^2``, with ``theta = lambda_max(Theta)``, ``r = ||R||_2 <=
+       ||R||_F`` and ``beta = lambda_max`` of ``A`` compressed to ``X^⊥``; hence
+       ``lambda_max(A) <= lambda_max([[theta, r], [r, beta]])``, ``<= theta + r^2 / (theta -
+       beta)`` when ``beta < theta`` (a Kahan-Parlett-Jiang type residual bound).
+       ``theta``, ``r`` enter with rounding bounds, plus a pad for the departure of X from
+       orthonormality (first order).
     4. **Gap guard (probabilistic).** ``beta`` is bounded by a plain Lanczos run on
        ``P A P`` (``P = I - X X^T``) from ``P g``, g standard normal from ``seed`` (fresh
        entropy by default; the seed is recorded): ``P g`` is uniformly distributed on the
        sphere of ``X^⊥`` and the compression is PSD, so the Kuczynski-Wozniakowski bound
        (:func:`_kw_eps`) gives ``beta <= xi / (1 - eps)`` except with probability ``delta``
-       (split by a union bound over the two attempts and the looks at the Ritz value). The
-       probability is over the start vector, for a matrix not chosen with knowledge of the
-       seed, and is the exact-arithmetic one: the recurrence runs in floating point without
-       full re-orthogonalization, which only duplicates converged Ritz values (Paige;
-       Greenbaum 1989) and is not covered by the theorem; a pad of
+       (split by a union bound over the two attempts and the looks at the Ritz value, one
+       at steps fixed in advance by :func:`_guard_looks`). The probability is over the start
+       vector, for a matrix not chosen with
+       knowledge of the seed, and is the exact-arithmetic one: the recurrence runs in floating
+       point without full re-orthogonalization, which only duplicates converged Ritz values
+       (Paige; Greenbaum 1989) and is not covered by the theorem; a pad of
        ``64 k u ||A||_inf`` covers the rounding of the Ritz value itself.
 
-    What is proven outright: ``lo``, and ``hi`` *given* ``beta <= beta_hat``. What holds with
-    probability ``>= 1 - delta``: ``beta <= beta_hat``. When the guard cannot show
+    5. **Retry.** When the guard shows that no gap can be proven (its Ritz value rose too
+       close to ``theta``), it converges its own top Ritz pair instead: a direction of the
+       complement near or above ``theta`` (a missed copy of a repeated eigenvalue, or the
+       top eigenvector if the block missed it). That vector (recomputed by replaying the
+       guard's recurrence, so no basis is stored) joins the block, and steps 2-4 are redone
+       with a fresh start and the other half of ``delta``.
+
+    What is deterministic: ``lo``, and ``hi`` *given* ``beta <= beta_hat``. What holds with
+    probability ``>= 1 - delta``: ``beta <= beta_hat``, hence ``hi``. When no attempt shows
     ``beta_hat < theta`` within ``kmax`` steps (the top eigenvalues cluster within the
-    guard's resolution) the function returns ``(None, info)`` and the caller falls back.
+    guard's resolution) the function returns ``(None, info)`` and the caller falls back;
+    ``info["hi_any"]`` is then the smallest block bound ``lambda_max([[theta, r], [r,
+    beta_hat]])`` over all looks, still an upper bound with probability ``>= 1 - delta``
+    (loose: about ``beta_hat``); ``info["attempts"]`` has the diagnostics of each attempt.
 
     Returns
     -------
@@ -576,36 +893,51 @@ def lanczos_lambda_max(
         raise ArgumentError(f"delta must be in (0, 1), got {delta!r}")
     p = int(min(max(block, 1), n - 2))
     absA = abs(A)
-    ones = np.ones(n)
-    scale = float(np.max(absA @ ones)) if n else 0.0  # ||A||_inf >= ||A||_2
+    scale = float(np.max(absA @ np.ones(n))) if n else 0.0  # ||A||_inf >= ||A||_2
     row_nnz = int(np.max(np.diff(A.indptr))) if n else 1
     ss = np.random.SeedSequence(seed)
     rng = np.random.default_rng(ss)
     info: dict = {}
-    for source in ("lanczos", "eigsh"):
-        Xe = _lanczos_ritz(A, p, rng, eigsh_tol) if source == "lanczos" else None
-        if source == "eigsh":
-            p = int(min(2 * p, n - 2))
-            try:
-                _, Xe = spla.eigsh(
-                    A,
-                    k=p,
-                    which="LA",
-                    tol=eigsh_tol,
-                    v0=rng.standard_normal(n),
-                    ncv=min(n, max(20, 2 * p + 1)),
-                    maxiter=40,
-                )
-            except spla.ArpackNoConvergence as exc:  # a clustered top: use what converged
-                Xe = exc.eigenvectors if exc.eigenvectors.shape[1] >= 1 else None
+    attempts: list[dict] = []
+    hi_any = math.inf
+    stats: dict = {}
+    Xe = _lanczos_ritz(A, p, rng, eigsh_tol, stats=stats)
+    beta_est = stats.get("next", math.nan)
+    source = "lanczos"
+    for attempt in range(2):  # two attempts at most, each with half the failure budget (union bound)
         if Xe is None:
-            continue
-        # two attempts at most, each with half the failure budget (union bound)
+            break
         eb, info = _block_bracket(
-            A, Xe, absA, scale, row_nnz, delta / 2, rng, kmax, target_rtol, ss, source, delta
+            A,
+            Xe,
+            absA,
+            scale,
+            row_nnz,
+            delta / 2,
+            rng,
+            kmax,
+            target_rtol,
+            ss,
+            source,
+            delta,
+            eigsh_tol,
+            beta_est=beta_est,
+            resolve=attempt == 0,
         )
+        X = info.pop("X")
+        absorb = info.pop("absorb")
+        attempts.append(dict(info))
+        info["attempts"] = attempts
         if eb is not None:
             return eb, info
+        hi_any = min(hi_any, info["hi_any"])
+        info["hi_any"] = hi_any
+        if absorb is None or len(attempts) == 2:
+            break
+        # the guard converged a direction of the complement that blocks the gap: add it
+        Xe = np.column_stack([X, _guard_ritz(A, X, *absorb)])
+        source = "lanczos+guard"
+        beta_est = math.nan
     return None, info
 
 
@@ -622,6 +954,10 @@ def _block_bracket(
     ss: Any,
     source: str,
     delta_total: float,
+    tol: float = 1e-7,
+    *,
+    beta_est: float = math.nan,
+    resolve: bool = True,
 ) -> tuple[EigBound | None, dict]:
     """Steps 1-4 of :func:`lanczos_lambda_max` for one Ritz block ``Xe``."""
     n = A.shape[0]
@@ -642,41 +978,49 @@ def _block_bracket(
     Theta = 0.5 * (Theta + Theta.T)
     ev, S = np.linalg.eigh(Theta)
     y = X @ S[:, -1]
-    rho, rnd, _ = _rayleigh(A, y, row_nnz)
+    rho, rnd, _ = _rayleigh(A, y, row_nnz, absA)
     absX = np.abs(X)
     g = _gamma(row_nnz + n + p + 2)
     # rounding of Theta (entries of X^T A X) and of its eigenvalue, and of R = A X - X Theta
-    theta_err = 2 * g * float(np.linalg.norm(absX.T @ (absA @ absX))) + 4 * p * _U * float(np.max(np.abs(ev)))
+    absAX = absA @ absX
+    theta_err = 2 * g * float(np.linalg.norm(absX.T @ absAX)) + 4 * p * _U * float(np.max(np.abs(ev)))
     R = AX - X @ Theta
     r = float(np.linalg.norm(R))
-    r_err = 2 * g * float(np.linalg.norm(absA @ absX + absX @ np.abs(Theta)))
+    r_err = 2 * g * float(np.linalg.norm(absAX + absX @ np.abs(Theta)))
     orth = float(np.linalg.norm(X.T @ X - np.eye(p)))
     theta_up = float(ev[-1]) + theta_err + 4 * orth * scale
     r_up = r * (1 + 4 * g) + r_err + 4 * orth * scale
-    looks = max(1, kmax // 10 + 1)
     pad = 64 * kmax * _U * scale
     target = max(target_rtol * abs(rho), 4 * rnd)
-    hi, bh, k, eps, xi = _deflated_lanczos(A, X, theta_up, r_up, delta / looks, rng, kmax, 10, target, pad)
+    g_out = _deflated_lanczos(
+        A, X, theta_up, r_up, delta, rng, kmax, target, pad, tol, beta_est=beta_est, resolve=resolve
+    )
+    hi, bh, k, eps = g_out["hi"], g_out["beta_hat"], g_out["steps"], g_out["eps"]
+    resolved = bh < theta_up and math.isfinite(hi)
+    bh_last, k_last = g_out["last"]
     info = {
         "theta": theta_up,
         "r": r_up,
-        "beta_hat": bh,
-        "steps": k,
+        "beta_hat": bh if resolved else bh_last,
+        "steps": k if resolved else k_last,
         "eps": eps,
-        "xi": xi,
+        "xi": g_out["xi"],
         "block": p,
         "source": source,
         "seed_entropy": ss.entropy,
         "rayleigh": rho,
         "rounding": rnd,
+        "hi_any": max(g_out["hi_any"], rho),
+        "X": X,
+        "absorb": g_out["absorb"],
     }
-    if not (bh < theta_up) or not math.isfinite(hi):
+    if not resolved:
         return None, info
     lo = rho - rnd
     detail = (
         f"lo: Rayleigh quotient of the top Ritz vector of a {p}-vector {source} block (rounding "
-        f"{rnd:.1e}; proven); hi = lambda_max([[theta, r], [r, beta_hat]]) with theta = "
-        f"{theta_up:.15g}, block residual r = {r_up:.2e} (proven, given beta <= beta_hat) and "
+        f"{rnd:.1e}; deterministic); hi = lambda_max([[theta, r], [r, beta_hat]]) with theta = "
+        f"{theta_up:.15g}, block residual r = {r_up:.2e} (deterministic, given beta <= beta_hat) and "
         f"beta_hat = {bh:.10g} >= lambda_max of L_M compressed to the complement of the block, "
         f"which holds with probability >= 1 - {delta_total:.0e} over a random start (Lanczos gap "
         f"guard, {k} steps, Kuczynski-Wozniakowski eps = {eps:.2e}, seed entropy {ss.entropy}); the "
@@ -721,7 +1065,46 @@ class Network:
         return int(M)
 
     @staticmethod
+    def _pinning_fast(M: int, pinning: Any) -> np.ndarray | None:
+        """Vectorized :meth:`_pinning_vector` for the plain cases (a dict of integer agents to real
+        gains, a length-M numeric sequence); ``None`` when a rule is broken (the loop names it)."""
+        if isinstance(pinning, Mapping):
+            keys, vals = list(pinning.keys()), list(pinning.values())
+            if not keys:
+                return np.zeros(M)
+            if not (
+                _num_types(set(map(type, keys)), ints_only=True)
+                and _num_types(set(map(type, vals)), ints_only=False)
+            ):
+                return None
+            try:
+                k = np.array(keys, dtype=np.int64)
+            except OverflowError:
+                return None
+            g = np.array(vals, dtype=float)
+            if k.min() < 0 or k.max() >= M:
+                return None
+            p = np.zeros(M)
+            p[k] = g
+        elif isinstance(pinning, np.ndarray):
+            if pinning.dtype.kind not in "iuf" or pinning.size != M:
+                return None
+            p = pinning.astype(float).ravel()
+        elif isinstance(pinning, (list, tuple)) and len(pinning) == M:
+            if not _num_types(set(map(type, pinning)), ints_only=False):
+                return None
+            p = np.array(pinning, dtype=float)
+        else:
+            return None
+        if not np.all(np.isfinite(p)) or np.any(p < 0):
+            return None
+        return p
+
+    @staticmethod
     def _pinning_vector(M: int, pinning: Any) -> np.ndarray:
+        fast = None if pinning is None else Network._pinning_fast(M, pinning)
+        if fast is not None:
+            return fast
         p = np.zeros(M)
         if pinning is None:
             raise NetworkError(
@@ -760,11 +1143,15 @@ class Network:
     def _labels(M: int, labels: Any) -> tuple[int, ...]:
         if labels is None:
             return tuple(range(M))
-        lab = tuple(_as_int(x, "label") for x in labels)
+        if isinstance(labels, (list, tuple)) and _num_types(set(map(type, labels)), ints_only=True):
+            lab = tuple(map(int, labels))
+        else:
+            lab = tuple(_as_int(x, "label") for x in labels)
         if len(lab) != M:
             raise NetworkError(f"labels has {len(lab)} entries but the network has M = {M} agents")
         if len(set(lab)) != M:
-            dup = sorted({x for x in lab if lab.count(x) > 1})
+            seen: set[int] = set()
+            dup = sorted({x for x in lab if x in seen or seen.add(x)})
             raise NetworkError(f"labels must be distinct; repeated: {dup}")
         return lab
 
@@ -783,18 +1170,19 @@ class Network:
         removed: tuple[int, ...] = (),
     ) -> Network:
         keep = w != 0
-        i, j, w = i[keep], j[keep], w[keep]
-        i, j = i.astype(np.int64), j.astype(np.int64)
+        if not np.all(keep):
+            i, j, w = i[keep], j[keep], w[keep]
+        i, j = np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64)
         key = i * M + j
         if key.size > 1 and not np.all(key[1:] > key[:-1]):  # not yet in (i, j) order
             order = np.argsort(key, kind="stable")
             i, j, w = i[order], j[order], w[order]
         return cls(
             M,
-            _ro(i),
-            _ro(j),
-            _ro(w.astype(float)),
-            _ro(p.astype(float)),
+            _ro(i, np.int64),
+            _ro(j, np.int64),
+            _ro(w, float),
+            _ro(p, float),
             labels,
             str(name),
             directed,
@@ -895,6 +1283,15 @@ class Network:
         ``L = diag(A 1) - A``), useful for counterexamples; :meth:`check` then reports the
         violation of Assumption 1.
         """
+        if sps.issparse(A) and A.ndim == 2 and np.isrealobj(A.data if hasattr(A, "data") else 0):
+            try:
+                fast = _upper_from_csr(sps.csr_matrix(A))
+            except (TypeError, ValueError):
+                fast = None
+            if fast is not None:
+                M, i, j, w = fast
+                p = cls._pinning_vector(M, pinning)
+                return cls._make(M, i, j, w, p, cls._labels(M, labels), name)
         if sps.issparse(A):
             As = sps.coo_matrix(A)
             if not np.isrealobj(As.data):
@@ -968,12 +1365,11 @@ class Network:
                 "multigraphs are not supported: combine parallel edges into one weighted edge first"
             )
         nodes = list(G.nodes)
-        idx = {u: k for k, u in enumerate(nodes)}
-        labels = (
-            nodes
-            if all(isinstance(u, (Integral, np.integer)) and not isinstance(u, bool) for u in nodes)
-            else None
-        )
+        idx = dict(zip(nodes, range(len(nodes))))
+        if nodes == list(range(len(nodes))) and _num_types(set(map(type, nodes)), ints_only=True):
+            labels = None  # the labels are the indices
+        else:
+            labels = nodes if _num_types(set(map(type, nodes)), ints_only=True) else None
         if isinstance(pinning, Mapping):
             for u in pinning:
                 if u not in idx:
@@ -981,6 +1377,12 @@ class Network:
             pin = {idx[u]: g for u, g in pinning.items()}
         else:
             pin = pinning
+        if not G.is_directed() and nodes:
+            fast = _networkx_upper(G, nodes, idx, weight)
+            if fast is not None:
+                M = len(nodes)
+                p = cls._pinning_vector(M, pin)
+                return cls._make(M, *fast, p, cls._labels(M, labels), name or str(G.name or ""))
         A = nx.to_scipy_sparse_array(G, nodelist=nodes, weight=weight, format="coo")
         if G.is_directed():
             return cls.from_adjacency(
@@ -1050,24 +1452,31 @@ class Network:
 
         def build():
             if self.directed:
-                r, c, v = self._i, self._j, self._w
-            else:
-                r = np.concatenate([self._i, self._j])
-                c = np.concatenate([self._j, self._i])
-                v = np.concatenate([self._w, self._w])
-            return _ro_sparse(sps.csr_matrix((v, (r, c)), shape=(self.M, self.M)))
+                return _ro_sparse(sps.csr_matrix((self._w, (self._i, self._j)), shape=(self.M, self.M)))
+            return _sym_csr(self.M, self._i, self._j, self._w, None, 1.0)
 
         return self._cached("A", build)
 
     @property
     def degree(self) -> np.ndarray:
         """Weighted degrees ``deg_i = sum_j a_ij`` (read-only)."""
-        return self._cached("deg", lambda: _ro(np.asarray(self.adjacency_sparse.sum(axis=1)).ravel()))
+
+        def build():
+            if self.directed:
+                return _ro(np.bincount(self._i, self._w, minlength=self.M))
+            return _ro(np.bincount(self._i, self._w, self.M) + np.bincount(self._j, self._w, self.M))
+
+        return self._cached("deg", build)
+
+    def _laplacian(self, diag: np.ndarray) -> sps.csr_matrix:
+        if self.directed:
+            return _ro_sparse(sps.diags(diag) - self.adjacency_sparse)
+        return _sym_csr(self.M, self._i, self._j, self._w, diag, -1.0)
 
     @property
     def L_sparse(self) -> sps.csr_matrix:
         """Laplacian ``L = diag(A 1) - A`` (CSR, read-only); ``L 1 = 0``."""
-        return self._cached("L", lambda: _ro_sparse(sps.diags(self.degree) - self.adjacency_sparse))
+        return self._cached("L", lambda: self._laplacian(self.degree))
 
     @property
     def P_sparse(self) -> sps.csr_matrix:
@@ -1076,10 +1485,9 @@ class Network:
 
     @property
     def LM_sparse(self) -> sps.csr_matrix:
-        """``L_M = L + P`` (CSR, read-only)."""
-        return self._cached(
-            "LM", lambda: _ro_sparse(sps.diags(self.degree + self._p) - self.adjacency_sparse)
-        )
+        """``L_M = L + P`` (CSR, read-only; canonical: sorted indices, no repeats, no explicit
+        zeros), assembled once from the edge arrays in linear time (:func:`_sym_csr`)."""
+        return self._cached("LM", lambda: self._laplacian(self.degree + self._p))
 
     def _dense(self, key: str) -> np.ndarray:
         if self.M > DENSE_MAX:
@@ -1132,7 +1540,17 @@ class Network:
         def build():
             from scipy.sparse.csgraph import connected_components
 
-            n, lab = connected_components(self.adjacency_sparse, directed=self.directed, connection="weak")
+            if self.directed:
+                n, lab = connected_components(self.adjacency_sparse, directed=True, connection="weak")
+            else:
+                # the weakly connected components of the strictly upper triangle U of A are the
+                # components of the graph; U's CSR comes straight from the sorted edge arrays
+                M = self.M
+                it = np.int32 if len(self._i) < np.iinfo(np.int32).max else np.int64
+                ptr = np.zeros(M + 1, dtype=it)
+                np.cumsum(np.bincount(self._i, minlength=M), out=ptr[1:])
+                U = sps.csr_matrix((np.ones(len(self._j)), self._j.astype(it), ptr), shape=(M, M))
+                n, lab = connected_components(U, directed=True, connection="weak")
             return int(n), _ro(lab)
 
         return self._cached("components", build)
@@ -1461,7 +1879,9 @@ class Network:
         Lower side (every method): the Rayleigh quotient of a computed eigenvector minus its
         rounding bound — every Rayleigh quotient is ``<= lambda_max`` — proven.
 
-        Upper side, by ``method`` (the returned :attr:`EigBound.method` names what was used):
+        Upper side, by ``method`` (the returned :attr:`EigBound.method` names what was used;
+        every upper side is deterministic except the two Lanczos ones, which hold with
+        probability ``>= 1 - delta``):
 
         ``"dense"`` -> ``"rayleigh+cholesky"``; ``"ldl"`` (alias ``"sparse"``) ->
         ``"rayleigh+ldl"``
@@ -1471,16 +1891,23 @@ class Network:
             (deterministic). The sparse factorization's fill-in can make it slow and large
             for big, well-connected graphs.
         ``"lanczos"`` -> ``"rayleigh+lanczos-gap"``
-            :func:`lanczos_lambda_max`: a proven block bound ``lambda_max <= theta + r^2 /
-            (theta - beta)`` from the residual of a 2-vector Ritz block, with ``beta`` (the
-            top of the spectrum on the complement of the block) bounded by a randomized
-            Lanczos gap guard that holds with probability ``>= 1 - delta`` over its random
-            start (not a deterministic proof). Linear time and memory in the edges.
+            :func:`lanczos_lambda_max`: a block bound ``lambda_max <= theta + r^2 /
+            (theta - beta)`` from the residual of a Ritz block of at most 2 vectors
+            (deterministic given ``beta``), with ``beta`` (the top of the spectrum on the
+            complement of the block) bounded by a randomized Lanczos gap guard that holds
+            with probability ``>= 1 - delta`` over its random start (not a deterministic
+            proof). A direction the guard finds above the gap (a repeated top eigenvalue) is
+            added to the block and the guard rerun. Linear time and memory in the edges: about
+            as many products with ``L_M`` as ``scipy.sparse.linalg.eigsh`` needs for
+            ``lambda_max`` alone, with less work per product.
         Fallbacks
-            If the guard cannot separate the top of the spectrum, the LDL^T route is used
-            for ``M <= 10000`` (``"rayleigh+ldl"``, the detail says why), else the
-            Gershgorin bound ``max_i (2 deg_i + p_i)`` (``"rayleigh+gershgorin"``, proven,
-            loose). If a factorization cannot certify, Gershgorin is used too.
+            If the guard cannot separate the top of the spectrum (eigenvalues clustered within
+            its resolution), the LDL^T route is used for ``M <= 5000`` (``"rayleigh+ldl"``,
+            the detail says why), else the smaller of the Gershgorin bound
+            ``max_i (2 deg_i + p_i)`` (``"rayleigh+gershgorin"``, deterministic, loose) and the
+            guard's block bound with its Kuczynski-Wozniakowski ``beta_hat``
+            (``"rayleigh+lanczos-kw"``, probability ``>= 1 - delta``, loose: about ``beta``).
+            If a factorization cannot certify, Gershgorin is used too.
 
         Parameters
         ----------

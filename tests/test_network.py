@@ -412,7 +412,10 @@ def test_block_bound_is_the_top_of_the_two_by_two_matrix():
 def test_lanczos_guard_rejects_a_block_that_misses_the_top_eigenvector(monkeypatch):
     """An eigensolver that returns the 2nd and 3rd eigenvectors (Ritz values with tiny
     residuals, but not the largest): the residual bound alone would claim hi ~ lambda_2 < lambda_1.
-    The gap guard must see lambda_1 in the complement and refuse; lambda_max falls back."""
+    The gap guard must see lambda_1 in the complement and refuse that block; the retry adds the
+    direction the guard converged (lambda_1's) to the block, and only then brackets lambda_1.
+    (Before the retry absorbed the guard's direction, the retry was a second eigensolver run,
+    which this fake also fooled, so the whole bracket was refused: ``eb is None``.)"""
     import nisynth.network as nw
 
     net = _ring_chords(700, 7)
@@ -422,10 +425,13 @@ def test_lanczos_guard_rejects_a_block_that_misses_the_top_eigenvector(monkeypat
         return lam[-1 - k : -1], V[:, -1 - k : -1].copy()
 
     monkeypatch.setattr(nw.spla, "eigsh", wrong_eigsh)
-    monkeypatch.setattr(nw, "_lanczos_ritz", lambda A, p, rng, tol: wrong_eigsh(A, p)[1])
+    monkeypatch.setattr(nw, "_lanczos_ritz", lambda A, p, rng, tol, **kw: wrong_eigsh(A, p)[1])
     eb, info = nw.lanczos_lambda_max(net.LM_sparse, seed=3)
-    assert eb is None
-    assert info["theta"] < lam[-1] <= info["beta_hat"]  # the guard saw the missed eigenvalue
+    first = info["attempts"][0]
+    assert first["theta"] < lam[-1] <= first["beta_hat"]  # the guard saw the missed eigenvalue
+    assert first["theta"] < lam[-2] + 1e-9  # ... and that block alone could not bracket lambda_1
+    assert len(info["attempts"]) == 2 and info["source"] == "lanczos+guard"
+    assert eb is not None and eb.lo <= lam[-1] <= eb.hi and eb.hi / eb.lo - 1 < 1e-9
     monkeypatch.undo()
     b = net.lambda_max(method="lanczos", seed=3)
     assert b.lo <= lam[-1] <= b.hi

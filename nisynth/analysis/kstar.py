@@ -24,9 +24,11 @@ Homogeneous SISO case (``agents=None``, ``gains=None``, SISO ``C``)
     ``lambda_max`` from above is named in ``KStar.method`` and ``details["lambda_method"]``:
     a deterministic Cholesky / LDL^T proof for small and mid-sized networks, and for large
     ones the Lanczos bracket of :func:`nisynth.network.lanczos_lambda_max`, whose upper end
-    rests on a randomized gap guard (probability ``>= 1 - delta`` over its random start,
-    ``details["lambda_detail"]``); its lower end, hence the upper end of the k* bracket, is
-    always proven.
+    rests on a randomized gap guard (``"rayleigh+lanczos-gap"``, or the looser
+    ``"rayleigh+lanczos-kw"`` when the top eigenvalues cluster; probability ``>= 1 - delta``
+    over its random start, ``details["lambda_detail"]``) or, for clustered spectra, on the
+    deterministic Gershgorin bound; its lower end, hence the upper end of the k* bracket, is
+    always proven (a Rayleigh quotient).
 
 Heterogeneous case (``agents=[...]``, per-agent ``gains``, or MIMO ``C``)
     The loop no longer decouples. The closed-loop state matrix is affine in k,
@@ -152,10 +154,12 @@ def _lam_sparse(S: Any) -> tuple[float, float, float, str, str]:
     of ``hi I - L_M > 0`` up to ``nisynth.network.LDL_AUTO_MAX`` agents, above that the
     Lanczos bracket (a proven Rayleigh lower bound and block-residual upper bound whose gap
     condition is checked by a randomized Lanczos guard, valid with probability
-    ``>= 1 - LANCZOS_DELTA``), falling back to LDL^T or Gershgorin when the guard cannot
-    resolve the gap. ``L_M`` is positive semidefinite here because
-    :func:`_check_array_assumptions` verified non-positive off-diagonal entries and
-    non-negative row sums (diagonal dominance), as the Lanczos guard requires.
+    ``>= 1 - LANCZOS_DELTA``), falling back to LDL^T (up to
+    ``nisynth.network.LDL_FALLBACK_MAX`` agents) or to the smaller of Gershgorin's and the
+    guard's probabilistic bound when the guard cannot resolve the gap. ``L_M`` is positive
+    semidefinite here because :func:`_check_array_assumptions` verified non-positive
+    off-diagonal entries and non-negative row sums (diagonal dominance), as the Lanczos guard
+    requires.
     Returns ``(value, lo, hi, method, detail)``.
     """
     from ..network import extreme_bound
@@ -750,7 +754,7 @@ def _kstar_homogeneous(Cs: LTISystem, view: LMView, agent: Any) -> KStar:
         f"homogeneous-exact (Arb root isolation + exact Routh) / lambda_max bracket: {lam_method}"
         + (
             " (its upper end rests on a randomized gap guard: see details['lambda_detail'])"
-            if "lanczos-gap" in lam_method
+            if "lanczos-gap" in lam_method or "lanczos-kw" in lam_method
             else ""
         ),
         (float(bracket[0]), float(bracket[1])),

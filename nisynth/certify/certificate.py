@@ -48,6 +48,12 @@ class Check:
     tol: float | None = None
     detail: str = ""
 
+    def __post_init__(self) -> None:
+        # numpy booleans (from comparisons of numpy scalars) are not ``True``/``False``
+        # under ``is``: store a Python bool so every consumer sees one vocabulary
+        if self.passed is not None and not isinstance(self.passed, bool):
+            object.__setattr__(self, "passed", bool(self.passed))
+
     def to_dict(self) -> dict:
         return {
             "name": self.name,

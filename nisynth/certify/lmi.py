@@ -135,7 +135,14 @@ Further steps
 * Modal path: per-mode LMIs assembled into a block-diagonal witness in modal coordinates
   (:func:`modal_witness`), re-verified on the full realization; tried first from order
   ``MODAL_MIN_N`` (when a modal term is not NI by itself the dense LMI is solved), and after
-  an undecided dense LMI below it (badly conditioned realizations).
+  an undecided dense LMI below it (badly conditioned realizations). Above 62 states the
+  witness is verified blockwise (:func:`verify_modal_witness`, docs/numerics.md §4.5): the
+  given data lie within a rigorously bounded ``2 cond(T) eta`` of the block-diagonal data
+  (accurate residual products, :func:`_accurate_product`), and each block is re-verified.
+* Large orders: when the modal path gives no witness, a violating frequency is looked for
+  before the dense LMI (through :func:`_scan_candidates` above ``FAST_SCAN_N`` states);
+  above ``DENSE_LMI_MAX_N`` no dense LMI is built and the answer without a modal witness is
+  ``"inconclusive"`` (the spectral method decides).
 
 Limits
 ------
@@ -156,8 +163,12 @@ n      path                  time (compile / Clarabel)                          
 30     modal path, SNI       0.05 s                                              0.13 GB
 60     modal path, SNI       1.6 s (dense SVD for the face distance dominates;   0.22 GB
                              0.9-5.2 s with multithreaded BLAS on the busy box)
-100    modal path, SNI       12 s (LSQR face distance; 11-92 s multithreaded)    0.20 GB
+100    modal path, SNI       12 s before the blockwise verification (below)      0.20 GB
 =====  ====================  =================================================  ========
+
+With the blockwise verification (``m = 2``, ``benchmarks/lmi_scaling.py``, same machine under
+load): n = 200 in 1.5 s, n = 1000 in 26-30 s, each re-verified; the plain cvxpy + Clarabel
+Y-lemma ends "optimal_inaccurate" at n = 20-60, 5-6 x slower than nisynth there.
 
 Re-check residuals in all these runs: relative equality residual <= 1.6e-12, face residual
 <= 1e-12, distance to the exact face <= 5e-9. The dense LMI stops being usable around
@@ -221,6 +232,9 @@ MODAL_MIN_N = 12
 MAX_REDUCTIONS = 4
 #: a dual facial-reduction step is attempted when the margin |t*| is below this
 DUAL_REDUCE_T = 1e-6
+#: largest order for which the dense (interior-point) LMI is built; larger systems use the
+#: modal fast path or are "inconclusive" with the reason (method "spectral" decides them)
+DENSE_LMI_MAX_N = 64
 #: measured figures (module docstring): order -> seconds per ``certify_lmi`` call
 LIMITS: dict[str, dict[int, float]] = {
     "dense_ni_seconds": {10: 0.026, 30: 1.6, 44: 30.0, 60: 248.0},
@@ -564,6 +578,9 @@ def _sigma_plus(E: np.ndarray) -> float:
 
 #: above this many symmetric unknowns the distance to the face is computed by LSQR
 DENSE_DISTANCE_MAX = 2000
+#: work (flops) allowed for that LSQR solve; when it does not converge within it the distance
+#: is unbounded (``inf``) and the margins are undecided ("inconclusive", never a guess)
+LSQR_FLOP_BUDGET = 2e11
 
 
 def _y_face_distance(
@@ -616,7 +633,12 @@ def _y_face_distance(
 
     op = LinearOperator((n * m + n * k, n * n), matvec=mv, rmatvec=rmv, dtype=float)
     rhs = -np.concatenate([eqm.ravel(), qoff.ravel()])
-    x = lsqr(op, rhs, atol=1e-15, btol=1e-15, iter_lim=200 * n)[0]
+    # stop as soon as the acceptance below is met (btol), within a bounded amount of work:
+    # each product costs about 4 n^3 + 4 n^2 (m + k) flops
+    target = max(1e-3, floor / rnorm) if rnorm > 0 else 1.0
+    per_iter = 4.0 * n**3 + 4.0 * n * n * (m + k)
+    iters = int(min(200 * n, max(50, LSQR_FLOP_BUDGET / per_iter)))
+    x = lsqr(op, rhs, atol=1e-15, btol=0.5 * target, iter_lim=iters)[0]
     after = float(np.linalg.norm(op.matvec(x) - rhs))
     if after > max(1e-3 * rnorm, floor):
         return np.inf
@@ -1227,6 +1249,41 @@ def _freq_rounding(sys: LTISystem, w: float, gw: np.ndarray) -> float:
     return 2 * dG + 2 * m * _EPS * float(np.linalg.norm(gw, 2)) + np.finfo(float).tiny
 
 
+#: above this order :func:`_find_violation` scans its test frequencies through one
+#: eigendecomposition of ``A`` (``O(n m^2)`` per frequency) and evaluates only the most
+#: negative candidates directly (``O(n^3)`` each)
+FAST_SCAN_N = 120
+#: candidates evaluated directly after that scan
+FAST_SCAN_KEEP = 8
+
+
+def _scan_candidates(sys: LTISystem, freqs: list[float]) -> list[float]:
+    """The ``FAST_SCAN_KEEP`` test frequencies where ``lambda_min(H) / ||G||`` is most
+    negative, from ``G(jw) = C X (jw - Lambda)^-1 X^-1 B + D`` with ``A = X Lambda X^-1``.
+    Only a proposal: every candidate is re-evaluated directly by the caller (an
+    ill-conditioned ``X`` can only make the scan miss a violation, never invent one)."""
+    A, B, C, D = sys.A, sys.B, sys.C, sys.D
+    try:
+        ev, X = np.linalg.eig(A)
+        XB = np.linalg.solve(X, B)
+    except np.linalg.LinAlgError:
+        return freqs
+    CX = C @ X
+    w = np.asarray(freqs, dtype=float)
+    if w.size == 0:
+        return []
+    with np.errstate(all="ignore"):
+        R = 1.0 / (1j * w[:, None] - ev[None, :])  # (k, n)
+        G = np.einsum("in,kn,nj->kij", CX, R, XB) + D[None]
+        H = 1j * (G - np.conj(np.swapaxes(G, 1, 2)))
+        lmin = np.linalg.eigvalsh(0.5 * (H + np.conj(np.swapaxes(H, 1, 2))))[:, 0]
+        gn = np.maximum(np.linalg.norm(G, axis=(1, 2)), np.finfo(float).tiny)
+        score = lmin / gn
+    score = np.where(np.isfinite(score), score, np.inf)
+    order = np.argsort(score)[:FAST_SCAN_KEEP]
+    return sorted(float(w[i]) for i in order if score[i] < 0)
+
+
 def _find_violation(
     sys: LTISystem,
     tol: float,
@@ -1246,7 +1303,9 @@ def _find_violation(
     Every proposal is only a candidate: the violation is verified by direct evaluation.
     Frequencies with ``|jw - p| <= r`` for ``(p, r)`` in ``avoid`` are skipped (poles whose
     position is uncertain to ``r``: ``H`` near them depends on digits the data do not fix)."""
-    cuts = _phi_axis_frequencies(sys) if sys.n else np.zeros(0)
+    large = sys.n > FAST_SCAN_N
+    # the zeros of Phi need a (2n + m)-pencil: at large orders the poles and the sweep suffice
+    cuts = _phi_axis_frequencies(sys) if sys.n and not large else np.zeros(0)
     scale = max(1.0, float(np.linalg.norm(sys.A, 2)) if sys.n else 1.0)
     pts = list(extra)
     if cuts.size:
@@ -1264,7 +1323,10 @@ def _find_violation(
         lo, hi = float(np.log10(np.min(ref))) - 1, float(np.log10(np.max(ref))) + 1
         pts += list(np.logspace(lo, hi, int(min(200, max(9, 8 * (hi - lo))))))
     best = None
-    for w in sorted(set(float(p) for p in pts if p > 0)):
+    freqs = sorted(set(float(p) for p in pts if p > 0))
+    if large:
+        freqs = _scan_candidates(sys, freqs)
+    for w in freqs:
         if poles.size and np.min(np.abs(poles - w)) < 1e-9 * w:
             continue
         if any(abs(1j * w - p) <= r for p, r in avoid):
@@ -1465,9 +1527,16 @@ def modal_witness(
         return None, None, info
     Yt = np.zeros((n, n))
     Vcols = []
+    parts: list[tuple[list[int], np.ndarray, np.ndarray | None]] = []
     for g in groups:
         Ai, Bi, Ci = At[np.ix_(g, g)], Bt[g], Ct[:, g]
-        fc = y_face(Ai, Bi, Ci, tol, mode="ni", hurwitz=bool(np.max(np.linalg.eigvals(Ai).real) < 0))
+        # R1 of a block carries the rounding of the modal transformation (cond(T) eps)
+        r1_blk = ROOM * (
+            _r1_rounding(Bi, Ci) + 2 * n * cond * _EPS * float(np.linalg.norm(Ci, 2) * np.linalg.norm(Bi, 2))
+        )
+        fc = y_face(
+            Ai, Bi, Ci, tol, mode="ni", hurwitz=bool(np.max(np.linalg.eigvals(Ai).real) < 0), r1_tol=r1_blk
+        )
         if fc.space.residual > 1e3 * max(fc.space.tol, _EPS) * max(1.0, float(np.linalg.norm(fc.space.x0))):
             info["aborted"] = f"modal block {g} has no witness"
             return None, None, info
@@ -1482,18 +1551,108 @@ def modal_witness(
         Yi = fc.lift(sol.z)
         bq = fc.block("Q")
         chk = verify_y_witness(Ai, Bi, Ci, Yi, tol=tol, V=None if bq is None else bq.V)
-        if chk.ok is not True:
-            info["aborted"] = f"modal block {g} witness not verified"
+        # a block's data carry the rounding of the modal transformation, so its own re-check
+        # may be undecided; only a refuted block stops the fast path (the assembled witness is
+        # re-verified on the full realization by the caller)
+        if chk.ok is False:
+            info["aborted"] = f"modal block {g} witness refuted"
             return None, None, info
         Yt[np.ix_(g, g)] = 0.5 * (Yi + Yi.T)
+        parts.append((g, Yt[np.ix_(g, g)].copy(), None if bq is None else bq.V))
         Vi = np.eye(len(g)) if bq is None else bq.V
         emb = np.zeros((n, Vi.shape[1]))
         emb[g] = Vi
         Vcols.append(T @ emb)
     info["blocks"] = len(groups)
+    info["modal"] = {"T": T, "A": At, "B": Bt, "C": Ct, "parts": parts}
     Vm = np.hstack(Vcols)
     Vm = np.linalg.qr(Vm)[0] if Vm.shape[1] else Vm
     return T @ Yt @ T.T, Vm, info
+
+
+def verify_modal_witness(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, Y: np.ndarray, modal: dict, *, tol: float
+) -> WitnessCheck:
+    """Re-verify a modal witness blockwise (large orders, where the face distance of
+    :func:`verify_y_witness` would need an iterative solve on ``n (n + 1) / 2`` unknowns).
+
+    ``T`` (binary64, exactly invertible) maps the given realization to
+    ``(T^{-1} A T, T^{-1} B, C T)``, which is within ``eta`` (:func:`_similarity_error`,
+    a posteriori) of the block-diagonal ``(A_b, B_b, C_b)`` with ``A_b`` the diagonal blocks
+    of the computed ``T^{-1} A T``. ``A_b`` is exactly block diagonal, so its transfer
+    function is the sum of the block systems; each block's witness is re-verified with the
+    perturbation bound ``eta`` (:func:`verify_y_witness`, dense face distance on the block).
+    A sum of NI systems is NI, so the given realization is within
+    ``eta_total = 2 cond(T) eta`` (relative to the data) of an NI realization; the claim
+    holds when ``eta_total`` is within the relative perturbation that the equality check
+    accepts (``tol max(1, ||Y||)`` relative to the data). The witness
+    ``Y = T diag(Y_i) T^T`` is also checked directly on the given data (equality residual,
+    ``lambda_min(Y)``, ``lambda_max(A Y + Y A^T)``), all in ``O(n^3)``.
+    """
+    n = A.shape[0]
+    T, At, Bt, Ct, parts = modal["T"], modal["A"], modal["B"], modal["C"], modal["parts"]
+    mask = np.zeros((n, n), bool)
+    for g, _, _ in parts:
+        mask[np.ix_(g, g)] = True
+    Ab = np.where(mask, At, 0.0)
+    eta = _similarity_error(A, B, C, T, Ab, Bt, Ct)
+    scale = max(1.0, float(np.linalg.norm(A, 2)), float(np.linalg.norm(B, 2)), float(np.linalg.norm(C, 2)))
+    cond = float(np.linalg.cond(T))
+    eta_rel = 2.0 * cond * eta / scale if np.isfinite(eta) else np.inf
+    checks: list[Check] = []
+    Y = 0.5 * (Y + Y.T)
+    nY = float(np.linalg.norm(Y, 2))
+    # the perturbation the equality check below accepts: a residual of tol max(1, ||Y||)
+    rtol = tol * max(1.0, nY) / scale
+    checks.append(
+        Check(
+            "modal blocks within tolerance",
+            bool(eta_rel <= rtol),
+            eta_rel,
+            rtol,
+            "relative distance of the given realization from T diag(A_i, B_i, C_i) T^-1 "
+            f"(2 cond(T) eta, cond(T) = {cond:.3g})",
+        )
+    )
+    worst, oks = np.inf, []
+    for g, Yi, Vi in parts:
+        chk = verify_y_witness(Ab[np.ix_(g, g)], Bt[g], Ct[:, g], Yi, tol=tol, V=Vi, perturb=eta)
+        oks.append(chk.ok)
+        worst = min(worst, chk.margin)
+    block_ok = False if any(o is False for o in oks) else (True if all(o is True for o in oks) else None)
+    checks.append(
+        Check(
+            "every modal block NI (re-verified)",
+            block_ok,
+            worst,
+            None,
+            f"{len(parts)} block(s), each with the perturbation bound eta = {eta:.3g}",
+        )
+    )
+    nB = max(1.0, float(np.linalg.norm(B, 2)))
+    eq = float(np.linalg.norm(B + A @ Y @ C.T, 2)) / nB
+    eq_tol = tol * max(1.0, nY)
+    checks.append(Check("B + A Y C^T = 0", eq <= eq_tol, eq, eq_tol, "relative residual on the given data"))
+    ly = _lmin(Y)
+    need_y = ROOM * 10 * n * _EPS * nY
+    checks.append(
+        Check("Y > 0", _three_way(ly, need_y, -need_y), ly, need_y, "lambda_min(Y) on the given data")
+    )
+    lq = float(np.linalg.eigvalsh(A @ Y + Y @ A.T)[-1]) if n else -np.inf
+    qtol = tol * max(1.0, float(np.linalg.norm(A @ Y, 2)))
+    checks.append(
+        Check("A Y + Y A^T <= 0", lq <= qtol, lq, qtol, "lambda_max on the given data (within tolerance)")
+    )
+    res = {
+        "equality": eq,
+        "eta": eta,
+        "eta_relative": eta_rel,
+        "cond_T": cond,
+        "lambda_min_Y": ly,
+        "lambda_max_AY_YAt": lq,
+        "delta": 0.0,
+    }
+    return WitnessCheck(_combine(checks), tuple(checks), float(min(worst, ly)), res)
 
 
 #: a balanced realization whose transformation has a larger condition number is not used
@@ -1741,29 +1900,72 @@ def _exact_y_witness(A, B, C, T, Yb, U0, U_low=None) -> bool:
     return _exact_psd(Y, True) and _exact_psd(Q, False)
 
 
+def _split_rows(X: np.ndarray, beta: int, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """Error-free split ``X = X1 + X2``: ``X1`` holds, per row (``axis=1``) or column
+    (``axis=0``), integer multiples of ``g = 2^(e - beta)`` with ``2^e >= max |x|`` (at most
+    ``beta`` significant bits), ``|X2| <= g / 2``; scaling by powers of two, rounding to an
+    integer and the difference are exact in binary64 (no underflow at these scales)."""
+    mu = np.max(np.abs(X), axis=axis, keepdims=True)
+    e = np.where(mu > 0, np.ceil(np.log2(np.where(mu > 0, mu, 1.0))), 0.0)
+    g = np.exp2(e - beta)
+    X1 = np.round(X / g) * g
+    return X1, X - X1
+
+
+def _accurate_product(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``X Y = P + E + err`` with ``P`` exact, ``E`` a small float correction and ``|err|`` at
+    most the returned entrywise bound (Ozaki's splitting).
+
+    With ``beta = floor((53 - ceil(log2 k)) / 2)`` (``k`` the inner dimension) the product of
+    the leading parts ``X1 Y1`` has entries that are sums of ``k`` integers below ``2^(2 beta)``
+    times one power of two per entry, so every partial sum is exact in binary64 whatever the
+    summation order (BLAS, FMA): ``P = fl(X1 Y1) = X1 Y1``. The rest, ``X1 Y2 + X2 Y1 + X2 Y2``,
+    is ``2^-beta`` times smaller and is computed in float64 with the standard bound
+    ``gamma_(k+2) (|X1||Y2| + |X2||Y1| + |X2||Y2|)`` (Higham, *Accuracy and Stability of
+    Numerical Algorithms*, §3.5). This turns an ``n eps ||A|| ||T||`` bound on a residual
+    ``T A_b - A T`` into one close to the residual's own rounding.
+    """
+    k = X.shape[1]
+    beta = int((53 - int(np.ceil(np.log2(max(k, 2))))) // 2)
+    X1, X2 = _split_rows(X, beta, axis=1)
+    Y1, Y2 = _split_rows(Y, beta, axis=0)
+    P = X1 @ Y1
+    aX1, aX2, aY1, aY2 = np.abs(X1), np.abs(X2), np.abs(Y1), np.abs(Y2)
+    E = X1 @ Y2 + X2 @ Y1 + X2 @ Y2
+    gam = (k + 2) * _EPS / (1 - (k + 2) * _EPS)
+    err = gam * (aX1 @ aY2 + aX2 @ aY1 + aX2 @ aY2) + 3 * _EPS * np.abs(E)
+    return P, E, err
+
+
+def _residual_bound(X1: np.ndarray, Y1: np.ndarray, X2: np.ndarray, Y2: np.ndarray) -> float:
+    """Bound on ``||X1 Y1 - X2 Y2||_F`` (exact products), from :func:`_accurate_product`."""
+    P1, E1, e1 = _accurate_product(X1, Y1)
+    P2, E2, e2 = _accurate_product(X2, Y2)
+    D = P1 - P2  # both exact; one rounding
+    R = D + (E1 - E2)
+    err = _EPS * np.abs(D) + 3 * _EPS * (np.abs(E1) + np.abs(E2)) + e1 + e2 + _EPS * np.abs(R)
+    return float(np.linalg.norm(R)) + float(np.linalg.norm(err))
+
+
 def _similarity_error(A, B, C, T, Ab, Bb, Cb) -> float:
     """Bound on the 2-norm distance of the floating-point ``(Ab, Bb, Cb)`` from the exact
     similarity transform ``(T^{-1} A T, T^{-1} B, C T)`` of the binary64 matrix ``T``.
 
-    ``Ab - T^{-1} A T = T^{-1} (T Ab - A T)``: the residual computed in float64 plus its
-    rounding bound ``gamma_{n+2} (|T| |Ab| + |A| |T|)`` (Frobenius norms), times a bound
-    on ``||T^{-1}||``; likewise for ``Bb``; ``Cb = C T`` rounded, ``gamma_n |C| |T|``.
-    ``inf`` when ``T`` is singular to working precision.
+    ``Ab - T^{-1} A T = T^{-1} (T Ab - A T)``: the residual, bounded rigorously with
+    accurate products (:func:`_residual_bound`), times a bound on ``||T^{-1}||``; likewise
+    ``Bb - T^{-1} B = T^{-1} (T Bb - B)`` and ``Cb - C T``. ``inf`` when ``T`` is singular to
+    working precision.
     """
     n = A.shape[0]
-
-    def gam(k: int) -> float:
-        return k * _EPS / (1 - k * _EPS)
-
     sv = np.linalg.svd(T, compute_uv=False)
     low = float(sv[-1]) - 10 * n * _EPS * float(sv[0])
     if not np.isfinite(low) or low <= 0:
         return np.inf
     tinv = 1.0 / low
-    aT, aA = np.abs(T), np.abs(A)
-    ea = float(np.linalg.norm(T @ Ab - A @ T)) + gam(n + 2) * float(np.linalg.norm(aT @ np.abs(Ab) + aA @ aT))
-    eb = float(np.linalg.norm(T @ Bb - B)) + gam(n + 2) * float(np.linalg.norm(aT @ np.abs(Bb) + np.abs(B)))
-    ec = gam(n) * float(np.linalg.norm(np.abs(C) @ aT))
+    eye_m = np.eye(B.shape[1])
+    ea = _residual_bound(T, Ab, A, T)
+    eb = _residual_bound(T, Bb, B, eye_m)
+    ec = _residual_bound(C, T, Cb, np.eye(n))
     return float(max(tinv * ea, tinv * eb, ec))
 
 
@@ -2602,7 +2804,11 @@ def _certify_lmi(
         t_fast = time.perf_counter()
         Yf, Vd, finfo = modal_witness(A, B, C, tol, solver=solver, solver_options=solver_options)
         if Yf is not None:
-            wcf = verify_y_witness(A, B, C, Yf, tol=tol, V=Vd, mode="ni")
+            if n * (n + 1) // 2 > DENSE_DISTANCE_MAX:
+                wcf = verify_modal_witness(A, B, C, Yf, finfo.pop("modal"), tol=tol)
+            else:
+                finfo.pop("modal", None)
+                wcf = verify_y_witness(A, B, C, Yf, tol=tol, V=Vd, mode="ni")
             finfo["recheck_ok"] = wcf.ok
             if wcf.ok is True:
                 finfo.update(
@@ -2642,6 +2848,30 @@ def _certify_lmi(
         done, modal_note = try_modal()
         if done is not None:
             return done
+    if n > FAST_SCAN_N or modal_note is not None:
+        # without a modal witness, a refutation (direct evaluations of H; above FAST_SCAN_N
+        # one eigendecomposition and a few of them) costs far less than the dense LMI
+        viol = find_viol()
+        if viol:
+            return _fails(
+                prep,
+                prop,
+                checks,
+                reasons + [f"H({viol['omega']:.6g}) has eigenvalue {viol['lambda_min_H']:.3g} < 0"],
+                _viol_witness(viol),
+            )
+    if n > DENSE_LMI_MAX_N:
+        why = (
+            f"order n = {n} exceeds DENSE_LMI_MAX_N = {DENSE_LMI_MAX_N}: the dense LMI would need "
+            f"a {n} x {n} semidefinite block on {n * (n + 1) // 2} unknowns"
+        )
+        if modal_note is not None:
+            why += (
+                "; the modal fast path gave no witness ("
+                + str(modal_note.get("aborted", "not verified"))
+                + ")"
+            )
+        return _inconclusive(prep, prop, checks, reasons + [why + "; use method='spectral' or 'exact'"])
     t_face = time.perf_counter()
     if use_p:
         face = p_face(A, B, C, tol, r1_tol=ROOM * r1tol)

@@ -155,7 +155,12 @@ def lookahead_point(pose: np.ndarray, ell: float) -> np.ndarray:
 
 
 def unicycle_command(
-    u: np.ndarray, theta: np.ndarray, ell: float, wheel_base: float, vmax: float
+    u: np.ndarray,
+    theta: np.ndarray,
+    ell: float,
+    wheel_base: float,
+    vmax: float,
+    cs: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Input-output feedback linearization about the look-ahead point, with wheel saturation.
 
@@ -167,13 +172,18 @@ def unicycle_command(
     scaled by the same factor, which keeps the turning radius (assumption: the robot's speed
     controller saturates that way).
 
+    ``cs`` (..., 2), optional: ``[cos(theta), sin(theta)]`` already computed by the caller.
+
     Returns
     -------
     v, omega, wheels, saturated
         Linear and angular speeds after saturation, wheel speeds (..., 2) ``[v_R, v_L]``, and
         a boolean mask of saturated agents.
     """
-    c, s = np.cos(theta), np.sin(theta)
+    if cs is None:
+        c, s = np.cos(theta), np.sin(theta)
+    else:
+        c, s = cs[..., 0], cs[..., 1]
     v = c * u[..., 0] + s * u[..., 1]
     om = (-s * u[..., 0] + c * u[..., 1]) / ell
     vr, vl = v + om * wheel_base / 2, v - om * wheel_base / 2

@@ -9,6 +9,10 @@
   :mod:`nisynth.sim.linear`);
 * ``sampled`` (:mod:`nisynth.sim.sampled`) otherwise — unicycles, a camera rate and latency,
   collision avoidance.
+
+Both engines write the positions and inputs once and describe the offsets and statuses by
+pieces of constant value; the result's ``errors`` and ``status`` are derived from them on first
+access and the metrics are computed without materialising them (:mod:`nisynth.sim.metrics`).
 """
 
 from __future__ import annotations
@@ -21,7 +25,15 @@ import numpy as np
 from ..errors import ArgumentError
 from .events import ACTIVE, FROZEN, Config, apply_action, initial_config, timeline
 from .linear import ClosedLoop, SimState, assemble, check_no_algebraic_loop, lti_segment, spectral_abscissa
-from .metrics import SimResult, compute_metrics
+from .metrics import (
+    Frames,
+    Lazy,
+    Piece,
+    SimResult,
+    errors_from_pieces,
+    metrics_of_frames,
+    status_from_pieces,
+)
 from .sampled import sampled_run
 from .scenario import Scenario
 
@@ -137,11 +149,8 @@ def simulate(problem_or_scenario: Any, **overrides: Any) -> SimResult:
         res = sampled_run(scn, cfg, st, tg, bool(want), bound)
         n = len(res["y"])
         t = tg[:n]
-        rr = ref(t)
-        offs = res["offsets"]
-        errors = res["y"] - offs - rr[:, None, :]
+        pieces = res["pieces"]
         events = res["events"]
-        status = res["status"]
         a, meth = spectral_abscissa(cfg, scn)
         abscissas.append((a, meth + " (continuous-time configuration at the end)"))
         notes.append(
@@ -172,15 +181,17 @@ def simulate(problem_or_scenario: Any, **overrides: Any) -> SimResult:
     else:
         acts = timeline(scn)
         bps = sorted({0.0, *[float(x) for x in ts_ref if 0 < x < scn.t_final], *[a.time for a in acts]})
-        Y = np.zeros((T, M, 2))
-        U = np.zeros((T, M, 2))
-        XC = np.zeros((T, M, nc2)) if want else None
-        errors = np.empty((T, M, 2))
-        status = np.zeros((T, M), np.int8)
+        # every row of Y and U is written exactly once, by the segments (no zero-fill pass)
+        Y = np.empty((T, M, 2))
+        U = np.empty((T, M, 2))
+        XC = np.empty((T, M, nc2)) if want else None
+        rowmax, p2 = np.full(T, np.nan), np.zeros(T)  # per-row metric figures, filled as written
+        pieces = []
         events = []
         ai = 0
         stopped = False
         n_done = T
+        info: dict = {}
         for q, t0 in enumerate(bps):
             t1 = bps[q + 1] if q + 1 < len(bps) else scn.t_final
             y_now = st.outputs(scn.deltas or (None,) * M)
@@ -196,7 +207,20 @@ def simulate(problem_or_scenario: Any, **overrides: Any) -> SimResult:
             notes += [
                 x
                 for x in lti_segment(
-                    cfg, scn, st, t0, t1, tg[idx], r0, v, Y[idx], U[idx], XC[idx] if want else None
+                    cfg,
+                    scn,
+                    st,
+                    t0,
+                    t1,
+                    tg[idx],
+                    r0,
+                    v,
+                    Y[idx],
+                    U[idx],
+                    XC[idx] if want else None,
+                    bound=bound,
+                    info=info,
+                    stats=(rowmax[idx], p2[idx]),
                 )
                 if x not in notes
             ]
@@ -212,18 +236,15 @@ def simulate(problem_or_scenario: Any, **overrides: Any) -> SimResult:
                     "offsets": cfg.offsets.copy(),
                 }
             )
-            status[idx] = cfg.status
-            rr = ref(tg[idx])
-            np.subtract(Y[idx], cfg.offsets[None], out=errors[idx])
-            errors[idx] -= rr[:, None, :]
-            seg = errors[idx] if len(cfg.members) == M else errors[idx][:, cfg.members]
-            mag = np.abs(seg).max(axis=(1, 2), initial=0.0)
-            bad = np.nonzero(~np.isfinite(mag) | (mag > bound))[0]
-            if len(bad):
-                n_done = lo + int(bad[0]) + 1
+            # errors = (Y - offsets) - r and the status follow from these pieces (SimResult)
+            if hi > lo:
+                pieces.append(Piece(int(lo), int(hi), cfg.offsets.copy(), cfg.status.copy()))
+            if info.get("bad") is not None:  # an error beyond the divergence bound (or not finite)
+                n_done = int(lo) + info["bad"] + 1
                 stopped = True
                 break
         t = tg[:n_done]
+        pieces = [Piece(p.lo, min(p.hi, n_done), p.offsets, p.status) for p in pieces if p.lo < n_done]
         result = dict(
             positions=Y[:n_done],
             body=Y[:n_done],
@@ -234,8 +255,11 @@ def simulate(problem_or_scenario: Any, **overrides: Any) -> SimResult:
             stopped=stopped,
             qp=(),
             engine="exact",
+            row_stats=(rowmax[:n_done], p2[:n_done]),
         )
-        errors, status = errors[:n_done], status[:n_done]
+    refs = ref(t)
+    Tn = len(t)
+    pos = result["positions"]
     # phases of constant target velocity, with the closed-form lag of the configuration at their end
     phases = []
     for q, t0 in enumerate(ts_ref):
@@ -248,16 +272,17 @@ def simulate(problem_or_scenario: Any, **overrides: Any) -> SimResult:
         phases.append({"t0": float(t0), "t1": t1, "velocity": vs_ref[q], "predicted": pred})
     if result["stopped"]:
         notes.append(f"Run stopped at t = {t[-1]:g} s: the formation error exceeded {bound:.3g} m.")
-    metrics = compute_metrics(
+    frames = Frames(Tn, M, positions=pos, references=refs, pieces=pieces)
+    metrics = metrics_of_frames(
         t,
-        errors,
+        frames,
         result["inputs"],
-        status,
         result["positions"],
         result["body"],
         phases,
         abscissas,
         result["stopped"],
+        row_stats=result.get("row_stats"),
     )
     edges1 = edges0
     try:
@@ -272,9 +297,15 @@ def simulate(problem_or_scenario: Any, **overrides: Any) -> SimResult:
         controller_states=result["xc"],
         inputs=result["inputs"],
         wheel_speeds=result["wheels"],
-        errors=errors,
-        references=ref(t),
-        status=status,
+        errors=Lazy(
+            lambda: errors_from_pieces(pos, refs, pieces),
+            lambda rows: errors_from_pieces(pos, refs, pieces, rows),
+        ),
+        references=refs,
+        status=Lazy(
+            lambda: status_from_pieces(Tn, M, pieces),
+            lambda rows: status_from_pieces(Tn, M, pieces, rows),
+        ),
         events=tuple(events),
         metrics=metrics,
         engine=result["engine"],

@@ -24,6 +24,14 @@ matrix exponentials of the closed loop — no Runge-Kutta:
   the constant target velocity; advanced by a dense ``expm`` for small systems and by
   ``scipy.sparse.linalg.expm_multiply`` (Al-Mohy and Higham, accurate to unit roundoff)
   otherwise. Memory linear in M for sparse graphs.
+
+Every path hands its outputs to one writer (:class:`_Sink`) block by block (at most 64 output
+steps, or ``sqrt(T)`` for the modal path): the positions ``Y = (e + h) + r(t)`` and inputs are
+written once into the run's arrays — for a full team the Chebyshev path's matrix products write
+the errors straight into ``Y`` and ``U`` and the offsets and the target are added while the
+block is in cache — and on the way each block gives the per-row figures of the metrics
+(:func:`nisynth.sim.metrics.block_row_stats`) and the divergence check, so that no later pass
+reads the outputs again.
 """
 
 from __future__ import annotations
@@ -36,9 +44,10 @@ import scipy.linalg as sla
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-from ..errors import ModelError
+from ..errors import ModelError, NisynthError
 from .agents import Blocks, agent_blocks, controller_matrices
 from .events import ACTIVE, FROZEN, Config
+from .metrics import block_row_stats
 
 __all__ = ["SimState", "ClosedLoop", "assemble", "lti_segment", "spectral_abscissa", "DENSE_MAX"]
 
@@ -163,8 +172,7 @@ def spectral_abscissa(cfg: Config, scn: Any) -> tuple[float, str]:
         if len(cfg.members) <= MODAL_MAX:
             g = _modes(cfg)[0]
         else:
-            kk = np.sqrt(cfg.k[cfg.members])
-            g = np.linalg.eigvalsh(kk[:, None] * cfg.net.LM_sparse.toarray() * kk[None, :])
+            g = _mode_gains(cfg)
         b1 = _member_blocks(cfg, scn, axes=1, first_only=True)[0]
         kref = float(cfg.k[cfg.members[0]])
         E = np.outer(b1.Bw[:, 0], b1.Ce[0]) / kref
@@ -190,6 +198,20 @@ def spectral_abscissa(cfg: Config, scn: Any) -> tuple[float, str]:
         return float(vals.real.max()), "sparse ARPACK estimate (which='LR') of the closed loop"
     except (spla.ArpackNoConvergence, RuntimeError):
         return float("nan"), "not computed (ARPACK did not converge)"
+
+
+def _mode_gains(cfg: Config) -> np.ndarray:
+    """``eig(K L_M)`` (ascending): for a common gain ``k`` the network's cached spectrum times
+    ``k`` (one dense eigendecomposition per network, shared by every run on it), else the
+    eigenvalues of ``K^{1/2} L_M K^{1/2}``."""
+    k = cfg.k[cfg.members]
+    if np.all(k == k[0]) and not getattr(cfg.net, "directed", False):
+        try:
+            return float(k[0]) * np.asarray(cfg.net.eigenvalues())
+        except NisynthError:  # e.g. a network without a dense spectrum
+            pass
+    kk = np.sqrt(k)
+    return np.linalg.eigvalsh(kk[:, None] * cfg.net.LM_sparse.toarray() * kk[None, :])
 
 
 def _modes(cfg: Config) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -221,6 +243,93 @@ def _split_state(st: SimState, g: int, blk: Blocks, axis: int | None) -> np.ndar
     return np.concatenate([np.zeros(1), xd[axis * nd : (axis + 1) * nd], xc[axis * ncs : (axis + 1) * ncs]])
 
 
+class _Sink:
+    """Writes one segment's outputs into the run's arrays, once: ``Y = (e + h) + r(t)`` (the
+    members' rows), ``U`` and ``XC``; on the way the errors ``e`` are checked against the
+    divergence bound (``bad``: first offending row of the segment, or None).
+
+    The paths either hand over finished blocks (:meth:`put`) or write ``e`` and ``u`` straight
+    into the destination rows (:meth:`rows`, then :meth:`commit`), which for a full team are
+    views of ``Y`` and ``U`` themselves: a matrix product writes them in place and the offsets
+    and the target are added while the block is in cache.
+    """
+
+    def __init__(self, Y, U, XC, memi, h_off, r0, v, t0, tgrid, bound, stats=None, act=None) -> None:
+        self.Y, self.U, self.XC = Y, U, XC
+        self.stats, self.act = stats, act
+        self.memi = memi
+        self.full = isinstance(memi, slice)
+        self.h = h_off[None]
+        self.r0, self.v, self.t0, self.tg = r0, v, t0, tgrid
+        self.zero_target = not (np.any(r0) or np.any(v))
+        self.bound = bound
+        self.bad: int | None = None
+        self._bufs: tuple | None = None
+
+    def _rt(self, i0: int, c: int) -> np.ndarray | None:
+        """The target over rows ``i0 .. i0 + c`` (c, 1, 2); None when it is identically zero
+        (adding it would change nothing)."""
+        if self.zero_target:
+            return None
+        return (self.r0 + np.outer(self.tg[i0 : i0 + c] - self.t0, self.v))[:, None, :]
+
+    def _check(self, i0: int, e: np.ndarray, u: np.ndarray) -> None:
+        full = False
+        c = len(e)
+        if self.stats is not None:
+            rm = self.stats[0][i0 : i0 + c]
+            full = block_row_stats(e, u, self.act, rm, self.stats[1][i0 : i0 + c])
+        if self.bound is None or self.bad is not None:
+            return
+        if full and float(rm.max()) <= self.bound:  # |component| <= norm, all finite
+            return
+        if np.min(e) >= -self.bound and np.max(e) <= self.bound:  # False for NaN
+            return
+        mag = np.abs(e).max(axis=(1, 2), initial=0.0)
+        bad = np.nonzero(~np.isfinite(mag) | (mag > self.bound))[0]
+        if len(bad):
+            self.bad = i0 + int(bad[0])
+
+    def rows(self, i0: int, c: int) -> tuple[np.ndarray, np.ndarray]:
+        """Contiguous (c, M_n, 2) destinations for ``e`` and ``u`` of rows ``i0 .. i0 + c``."""
+        if self.full:
+            return self.Y[i0 : i0 + c], self.U[i0 : i0 + c]
+        n = self.h.shape[1]
+        if self._bufs is None or self._bufs[0].shape[0] < c:
+            self._bufs = (np.empty((c, n, 2)), np.empty((c, n, 2)))
+        return self._bufs[0][:c], self._bufs[1][:c]
+
+    def commit(self, i0: int, c: int, e: np.ndarray, u: np.ndarray, xc: np.ndarray | None = None) -> None:
+        """Finish rows filled through :meth:`rows` (``e`` holds the errors, ``u`` the inputs)."""
+        self._check(i0, e, u)
+        rt = self._rt(i0, c)
+        if self.full:
+            e += self.h
+            if rt is not None:
+                e += rt
+        else:
+            self.Y[i0 : i0 + c, self.memi] = e + self.h if rt is None else e + self.h + rt
+            self.U[i0 : i0 + c, self.memi] = u
+        if self.XC is not None and xc is not None:
+            self.XC[i0 : i0 + c, self.memi] = xc
+
+    def put(self, i0: int, e: np.ndarray, uu: np.ndarray, xc: np.ndarray | None = None) -> None:
+        """Write finished blocks (any strides) of errors, inputs and controller states."""
+        c = len(e)
+        self._check(i0, e, uu)
+        rt = self._rt(i0, c)
+        if self.full:
+            dst = self.Y[i0 : i0 + c]
+            np.add(e, self.h, out=dst)
+            if rt is not None:
+                dst += rt
+        else:
+            self.Y[i0 : i0 + c, self.memi] = e + self.h if rt is None else e + self.h + rt
+        self.U[i0 : i0 + c, self.memi] = uu
+        if self.XC is not None and xc is not None:
+            self.XC[i0 : i0 + c, self.memi] = xc
+
+
 def lti_segment(
     cfg: Config,
     scn: Any,
@@ -233,12 +342,23 @@ def lti_segment(
     Y: np.ndarray,
     U: np.ndarray,
     XC: np.ndarray | None,
+    bound: float | None = None,
+    info: dict | None = None,
+    stats: tuple | None = None,
 ) -> list:
     """Advance the configuration exactly from ``t0`` to ``t1`` with target ``r = r0 + v (t - t0)``.
 
     Writes the outputs at the grid times ``tgrid`` (inside ``[t0, t1]``) into ``Y`` (T x M x 2,
     positions), ``U`` (inputs) and ``XC`` (controller states, or None); ``st`` is updated to
     time ``t1``. Non-members keep their positions and have zero input. Returns notes.
+
+    With a divergence ``bound``, the members' errors are checked as they are written: at the
+    first row with a non-finite error or one beyond the bound, ``info["bad"]`` is set to its
+    index in ``tgrid``, the rows up to the end of that block are written and the run of the
+    segment stops there (``st`` is then not advanced: the caller stops the simulation).
+    ``stats = (rowmax, p2)`` (arrays over ``tgrid``) receive the per-row figures of
+    :func:`nisynth.sim.metrics.block_row_stats` of the written blocks (NaN and 0 without
+    members).
     """
     M = scn.M
     deltas = scn.deltas or (None,) * M
@@ -250,6 +370,8 @@ def lti_segment(
         U[:, others] = 0.0
         if XC is not None:
             XC[:, others] = st.xc[others][None]
+    if info is not None:
+        info["bad"] = None
     if not mem:
         return []
     h_off = cfg.offsets[mem]
@@ -257,32 +379,26 @@ def lti_segment(
     memi: Any = np.asarray(mem)
     if len(mem) == M and np.array_equal(memi, np.arange(M)):
         memi = slice(None)  # plain slices: no fancy-index copies
-
-    def emit(i0: int, e: np.ndarray, uu: np.ndarray, xc: np.ndarray | None) -> None:
-        c = len(e)
-        rt = r0 + np.outer(tgrid[i0 : i0 + c] - t0, v)
-        if isinstance(memi, slice):
-            dst = Y[i0 : i0 + c]
-            np.add(e, h_off[None], out=dst)
-            dst += rt[:, None, :]
-        else:
-            Y[i0 : i0 + c, memi] = e + h_off[None] + rt[:, None, :]
-        U[i0 : i0 + c, memi] = uu
-        if XC is not None and xc is not None:
-            XC[i0 : i0 + c, memi] = xc
-
+    act = cfg.status[mem] == ACTIVE
+    sink = _Sink(Y, U, XC, memi, h_off, r0, v, t0, tgrid, bound, stats, None if act.all() else act)
     want = XC is not None
     notes: list = []
     homog = _homogeneous(cfg, scn)
     if homog and len(mem) <= MODAL_MAX:
-        res = _modal(cfg, scn, st, t0, t1, tgrid, e_start, v, want, emit)
+        res = _modal(cfg, scn, st, t0, t1, tgrid, e_start, v, want, sink)
     elif homog and np.all(cfg.k[mem] == cfg.k[mem[0]]) and _cheb_ok(cfg, scn, tgrid, notes):
-        res = _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want, emit, notes)
+        res = _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want, sink, notes)
     else:
-        res = _general(cfg, scn, st, t0, t1, tgrid, e_start, v, want, emit)
+        res = _general(cfg, scn, st, t0, t1, tgrid, e_start, v, want, sink)
+    frozen = np.asarray([g for g in mem if cfg.status[g] == FROZEN], dtype=int)
+    if info is not None:
+        info["bad"] = sink.bad
+    if res is None:  # stopped at a diverging row
+        if len(frozen):
+            Y[:, frozen] = y_fixed[frozen][None]
+        return notes
     # end state back to physical coordinates; frozen robots keep their exact position
     r1 = r0 + v * (t1 - t0)
-    frozen = np.asarray([g for g in mem if cfg.status[g] == FROZEN], dtype=int)
     p_frozen = st.p[frozen].copy()
     st.p[mem] = res["ep_end"] + h_off + r1
     if len(frozen):
@@ -295,7 +411,7 @@ def lti_segment(
     return notes
 
 
-def _modal(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit) -> dict:
+def _modal(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, sink) -> dict | None:
     mem = cfg.members
     Mn = len(mem)
     T = len(tgrid)
@@ -348,39 +464,34 @@ def _modal(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit) -> dict:
         for kk in range(K):
             Zc[kk] = z
             z = PB @ z
-        # raw[j, r, :, k, :] = P[r][j] @ Zc[k][j] is the modal output at time index k B + r
-        Pm = P.transpose(1, 0, 2, 3).reshape(Mn, B * q, n + 1)
-        Zm = Zc.transpose(1, 2, 0, 3).reshape(Mn, n + 1, K * 2)
-        raw = Pm @ Zm
+        # per block of B output times: the modal outputs P[r][j] @ Zc[kk][j] (small batched
+        # products), one matrix product back to the agents (X = K^{1/2} U Z), written once
+        Pm = np.ascontiguousarray(P.transpose(1, 0, 2, 3).reshape(Mn, B * q, n + 1))
+        raw = np.empty((Mn, B * q, 2))
+        phys = np.empty((Mn, B, q, 2))
+        for kk in range(K):
+            i0 = kk * B
+            cb = min(B, T - i0)
+            np.matmul(Pm, Zc[kk], out=raw)
+            np.matmul(V, raw.reshape(Mn, -1), out=phys.reshape(Mn, -1))
+            tm = np.ascontiguousarray(phys[:, :cb].transpose(1, 2, 0, 3))  # time-major, in cache
+            xcs = None
+            if want_ctrl:
+                xc3 = tm[:, 2:].transpose(0, 2, 1, 3)
+                xcs = np.concatenate([xc3[..., 0], xc3[..., 1]], axis=2)
+            sink.put(i0, tm[:, 0], tm[:, 1], xcs)
+            if sink.bad is not None:
+                return None
         # full state at the last grid time, then to t1
         kl, rl = divmod(T - 1, B)
         z = Zc[kl]
         for _ in range(rl):
             z = Ph @ z
         Zend = _expm_b(Ahat, t1 - tgrid[-1]) @ z
-        # back to agents (one matrix product), then to time-major arrays
-        phys = (V @ raw.reshape(Mn, -1)).reshape(Mn, B, q, K, 2)
-
-        def series(rows):
-            a = phys[:, :, rows, :, :]  # (Mn, B, [r], K, 2)
-            if isinstance(rows, int):
-                return a.transpose(2, 1, 0, 3).reshape(K * B, Mn, 2)[:T]
-            return a.transpose(3, 1, 0, 2, 4).reshape(K * B, Mn, len(range(*rows.indices(q))), 2)[:T]
     else:
         Zend = sla.expm(Ahat * (t1 - t0)) @ Zhat
-
-        def series(rows):
-            nr = 1 if isinstance(rows, int) else len(range(*rows.indices(q)))
-            return np.zeros((0, Mn, 2)) if isinstance(rows, int) else np.zeros((0, Mn, nr, 2))
-
     Xend = np.einsum("ij,jna->ina", V, Zend[:, :n, :])  # (Mn, n, 2)
     nd = b1.n_delta
-    if T:
-        xcs = None
-        if want_ctrl:
-            xc3 = series(slice(2, q))
-            xcs = np.concatenate([xc3[..., 0], xc3[..., 1]], axis=2)
-        emit(0, series(0), series(1), xcs)
     res = {
         "ep_end": Xend[:, 0, :],
         "xd_end": [
@@ -399,7 +510,7 @@ def _expm_b(A: np.ndarray, t: float) -> np.ndarray:
     return sla.expm(A * t)
 
 
-def _general(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit) -> dict:
+def _general(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, sink) -> dict | None:
     mem = cfg.members
     Mn = len(mem)
     T = len(tgrid)
@@ -426,7 +537,7 @@ def _general(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit) -> dict:
         Xs = Xc[:, :N]
         c = len(Xc)
         xc = Xs[:, ctrl_idx].reshape(c, Mn, nctl) if want_ctrl else None
-        emit(i0, (cl.Ce @ Xs.T).T.reshape(c, Mn, 2), (cl.Cu @ Xs.T).T.reshape(c, Mn, 2), xc)
+        sink.put(i0, (cl.Ce @ Xs.T).T.reshape(c, Mn, 2), (cl.Cu @ Xs.T).T.reshape(c, Mn, 2), xc)
 
     if dense:
         Ad = Aaug.toarray()
@@ -448,6 +559,8 @@ def _general(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit) -> dict:
             else:
                 Xc = spla.expm_multiply(Aaug, x, start=0.0, stop=h * (c - 1), num=c, endpoint=True)
             emit_states(i, Xc)
+            if sink.bad is not None:
+                return None
             i += c
             xe = Xc[-1]
             if not dense and i < T:
@@ -546,7 +659,7 @@ def _cheb_ok(cfg: Config, scn: Any, tgrid: np.ndarray, notes: list) -> bool:
     return True
 
 
-def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit, notes) -> dict:
+def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, sink, notes) -> dict | None:
     """Identical agents, common gain k: the r-step map of ``I (x) A_0 + (k L_M) (x) E`` is
     ``F_r(L_M)`` with ``F_r(lam) = expm(r h (A_0 + lam E))``. For a block of B output steps
     (B <= 64) every ``F_r``, r = 0..B, is expanded in Chebyshev polynomials of L_M over
@@ -627,8 +740,12 @@ def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit, notes) -> di
             cb = np.eye(n1)[None, None]
         p = cb.shape[1]
         G = np.einsum("rmij,io->rmjo", cb, Omap)  # row-vector output maps
-        q = Omap.shape[1]
-        Gst = G[:B].transpose(1, 2, 0, 3).reshape(p * n1, B * q)
+        # time-major maps: row r of GT[o] gives output o at step r from the flattened
+        # recurrence W (Mn*2 x p*n1), so one product per output writes (c, Mn*2) rows in place
+        GT = [np.ascontiguousarray(G[:B, :, :, o].reshape(B, p * n1)) for o in range(2)]
+        Gc = None
+        if want_ctrl:
+            Gc = np.ascontiguousarray(G[:B, :, :, 2:].transpose(0, 3, 1, 2).reshape(B * nc, p * n1))
         Cst = [cb[r].transpose(0, 2, 1).reshape(p * n1, n1) for r in range(cb.shape[0])]
         W = np.empty((Mn, 2, p, n1))
         i = 0
@@ -643,14 +760,18 @@ def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, emit, notes) -> di
                     t_prev, t_cur = t_cur, 2.0 * (Lt @ t_cur) - t_prev
                     W[:, :, m, :] = t_cur.reshape(Mn, 2, n1)
             Wf = W.reshape(Mn * 2, p * n1)
-            out = (Wf @ Gst[:, : c * q]).reshape(Mn, 2, c, q).transpose(2, 0, 1, 3)
-            ee = out[..., 0]
-            uu = out[..., 1].copy()
+            ee, uu = sink.rows(i, c)
+            np.matmul(GT[0][:c], Wf.T, out=ee.reshape(c, Mn * 2))
+            np.matmul(GT[1][:c], Wf.T, out=uu.reshape(c, Mn * 2))
             if Du1:
                 Le = LM @ ee.transpose(1, 0, 2).reshape(Mn, -1)
                 uu += Du1 * Le.reshape(Mn, c, 2).transpose(1, 0, 2)
-            xc = out[..., 2:].reshape(c, Mn, -1) if want_ctrl else None
-            emit(i, ee, uu, xc)
+            xc = None
+            if Gc is not None:
+                xc = (Gc[: c * nc] @ Wf.T).reshape(c, nc, Mn, 2).transpose(0, 2, 3, 1).reshape(c, Mn, 2 * nc)
+            sink.commit(i, c, ee, uu, xc)
+            if sink.bad is not None:
+                return None
             i += c
             r_next = B if i < T else c - 1
             X = (Wf @ Cst[r_next]).reshape(Mn, 2, n1)

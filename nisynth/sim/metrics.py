@@ -23,6 +23,13 @@ excluded from error metrics but count as obstacles for distances):
   the verdict is "unstable" if either says so, "marginal"
   if the final abscissa is within ``1e-9`` of zero (e.g. a frozen robot, docs/theory.md §7.5),
   else "stable".
+
+Cost: the figures come from one pass over the run (:func:`metrics_of_frames`; for the exact
+engine that pass happens as the outputs are written, :func:`block_row_stats`) plus exact
+re-evaluations of the few rows that decide them; the formation errors are never stored for
+it. ``SimResult.errors`` and ``status`` follow from the positions and the piecewise-constant
+offsets and statuses (:class:`Piece`) and are built on first access (:class:`Lazy`), with
+the values of their eager definitions.
 """
 
 from __future__ import annotations
@@ -30,14 +37,26 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..certify.certificate import to_jsonable
 
-__all__ = ["SimResult", "SimMetrics", "compute_metrics", "min_distance"]
+__all__ = [
+    "SimResult",
+    "SimMetrics",
+    "Lazy",
+    "Piece",
+    "Frames",
+    "block_row_stats",
+    "compute_metrics",
+    "metrics_of_frames",
+    "errors_from_pieces",
+    "status_from_pieces",
+    "min_distance",
+]
 
 
 def _ro(a: Any) -> Any:
@@ -47,6 +66,38 @@ def _ro(a: Any) -> Any:
     arr = np.asarray(a).view()
     arr.setflags(write=False)
     return arr
+
+
+class Lazy:
+    """A :class:`SimResult` array computed on its first access (``fn()`` returns it).
+
+    The engines pass ``errors`` and ``status`` this way: both follow from the positions and the
+    piecewise-constant offsets and statuses of the run (:func:`errors_from_pieces`,
+    :func:`status_from_pieces`), so a large run does not write them unless they are read.
+    """
+
+    __slots__ = ("fn", "rows")
+
+    def __init__(self, fn: Any, rows: Any = None) -> None:
+        self.fn = fn
+        #: optional ``rows(slice) -> array``: some rows only, without building the whole array
+        self.rows = rows
+
+
+#: array fields of SimResult (read-only; ``errors`` and ``status`` may be given as ``Lazy``)
+_ARRAY_FIELDS = (
+    "t",
+    "positions",
+    "body_positions",
+    "headings",
+    "controller_states",
+    "inputs",
+    "wheel_speeds",
+    "errors",
+    "references",
+    "status",
+    "offsets_initial",
+)
 
 
 @dataclass(frozen=True)
@@ -92,11 +143,12 @@ class SimResult:
         ``[v_R, v_L]`` of unicycles.
     errors : (T, M, 2)
         Formation errors ``eps_i = y_i - h_i - r`` (NaN once an agent has left the formation).
+        Derived from ``positions``, the offsets in force and ``references`` on first access
+        (the engines pass a :class:`Lazy`); the values are those of the eager definition.
     references : (T, 2)
-    offsets : (T, M, 2) or None
-        Offsets over time (sampled engine) — the linear engine lists them in ``events``.
     status : (T, M) int8
-        0 active, 1 frozen (hardware fault), 2 removed.
+        0 active, 1 frozen (hardware fault), 2 removed (derived on first access, like
+        ``errors``).
     active : (T, M) bool
     events : tuple of dict
         ``time, kind, agent, detail, warnings`` (+ ``repair``).
@@ -129,20 +181,30 @@ class SimResult:
     _extra: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
-        for k in (
-            "t",
-            "positions",
-            "body_positions",
-            "headings",
-            "controller_states",
-            "inputs",
-            "wheel_speeds",
-            "errors",
-            "references",
-            "status",
-            "offsets_initial",
-        ):
-            object.__setattr__(self, k, _ro(getattr(self, k)))
+        d = self.__dict__
+        lazy = {}
+        for k in _ARRAY_FIELDS:
+            v = d[k]
+            if isinstance(v, Lazy):
+                lazy[k] = v
+                del d[k]  # no class attribute either: the first access reaches __getattr__
+            else:
+                d[k] = _ro(v)
+        d["_lazy"] = lazy
+
+    def __getattr__(self, name: str) -> Any:
+        lazy = self.__dict__.get("_lazy")
+        if lazy and name in lazy:
+            val = _ro(lazy[name].fn())
+            self.__dict__[name] = val
+            del lazy[name]
+            return val
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def __getstate__(self) -> dict:
+        for k in tuple(self.__dict__.get("_lazy", ())):
+            getattr(self, k)
+        return dict(self.__dict__)
 
     @property
     def active(self) -> np.ndarray:
@@ -164,7 +226,11 @@ class SimResult:
         step = max(1, math.ceil(T / max_samples))
         sl = slice(0, T, step)
         arrays = {}
+        lazy = self.__dict__.get("_lazy", {})
         for k in ("t", "positions", "headings", "inputs", "wheel_speeds", "errors", "references", "status"):
+            if k in lazy and lazy[k].rows is not None:  # the decimated rows only
+                arrays[k] = lazy[k].rows(sl)
+                continue
             a = getattr(self, k)
             arrays[k] = None if a is None else a[sl]
         return to_jsonable(
@@ -218,6 +284,138 @@ class SimResult:
         return "\n".join(lines)
 
 
+# ------------------------------------------------------------------ piecewise-constant fields
+class Piece(NamedTuple):
+    """Output rows ``[lo, hi)`` of a run with constant offsets (M x 2, NaN for removed agents)
+    and status (M,) — the engines' compact description of ``errors`` and ``status``."""
+
+    lo: int
+    hi: int
+    offsets: np.ndarray
+    status: np.ndarray
+
+
+def _piece_rows(pieces: list, rows: np.ndarray) -> np.ndarray:
+    starts = np.array([p.lo for p in pieces])
+    return np.clip(np.searchsorted(starts, rows, side="right") - 1, 0, len(pieces) - 1)
+
+
+def errors_from_pieces(
+    positions: np.ndarray, references: np.ndarray, pieces: list, rows: slice | None = None
+) -> np.ndarray:
+    """``errors = (positions - offsets) - references`` (T x M x 2, or the rows ``rows``), with
+    the offsets of each piece — the eager definition, operation for operation."""
+    if rows is not None:
+        idx = np.arange(len(positions))[rows]
+        offs = np.stack([p.offsets for p in pieces])[_piece_rows(pieces, idx)]
+        return positions[idx] - offs - references[idx][:, None, :]
+    E = np.empty_like(positions)
+    for p in pieces:
+        np.subtract(positions[p.lo : p.hi], p.offsets[None], out=E[p.lo : p.hi])
+        E[p.lo : p.hi] -= references[p.lo : p.hi, None, :]
+    return E
+
+
+def status_from_pieces(T: int, M: int, pieces: list, rows: slice | None = None) -> np.ndarray:
+    """``status`` (T x M int8, or the rows ``rows``) from the pieces."""
+    if rows is not None:
+        idx = np.arange(T)[rows]
+        return np.stack([p.status for p in pieces]).astype(np.int8)[_piece_rows(pieces, idx)]
+    S = np.empty((T, M), np.int8)
+    for p in pieces:
+        S[p.lo : p.hi] = p.status
+    return S
+
+
+class Frames:
+    """Rows of the formation errors and of the active mask, block by block: views of given
+    arrays, or computed from the positions and pieces into a small buffer (never the whole
+    ``errors`` array)."""
+
+    def __init__(
+        self, T: int, M: int, errors=None, status=None, positions=None, references=None, pieces=None
+    ):
+        self.T, self.M = T, M
+        self.E, self.S = errors, status
+        self.Y, self.R = positions, references
+        self.pieces = pieces
+        if pieces is not None:
+            self.allact = [bool(np.all(p.status == 0)) for p in pieces]
+
+    def _overlap(self, a: int, b: int):
+        for q, p in enumerate(self.pieces):
+            lo, hi = max(a, p.lo), min(b, p.hi)
+            if lo < hi:
+                yield q, p, lo, hi
+
+    def errors(self, a: int, b: int, buf: np.ndarray) -> np.ndarray:
+        if self.E is not None:
+            return self.E[a:b]
+        out = buf[: b - a]
+        for _, p, lo, hi in self._overlap(a, b):
+            o = out[lo - a : hi - a]
+            np.subtract(self.Y[lo:hi], p.offsets[None], out=o)
+            o -= self.R[lo:hi, None, :]
+        return out
+
+    def active(self, a: int, b: int) -> np.ndarray | None:
+        """(b - a, M) bool, or None when every agent is active on ``[a, b)``."""
+        if self.S is not None:
+            act = self.S[a:b] == 0
+            return None if act.all() else act
+        parts = list(self._overlap(a, b))
+        if all(self.allact[q] for q, *_ in parts):
+            return None
+        act = np.empty((b - a, self.M), bool)
+        for _, p, lo, hi in parts:
+            act[lo - a : hi - a] = p.status == 0
+        return act
+
+
+def _norm_max_rows(e: np.ndarray, act: np.ndarray | None) -> np.ndarray:
+    """Exact ``max_i |e_i|`` per row over the active agents with a finite norm (NaN if none)."""
+    n = np.hypot(e[..., 0], e[..., 1])
+    ok = np.isfinite(n) if act is None else act & np.isfinite(n)
+    m = np.max(np.where(ok, n, -np.inf), axis=1, initial=-np.inf)
+    m[m == -np.inf] = np.nan
+    return m
+
+
+def block_row_stats(
+    e: np.ndarray, u: np.ndarray, act: np.ndarray | None, rowmax: np.ndarray, p2: np.ndarray
+) -> bool:
+    """Per-row figures of a block of output rows (c x M x 2), computed while it is in cache:
+    ``rowmax`` = ``max_i |e_i|`` over the active agents with a finite error (NaN if none;
+    squared norms, ``hypot`` where a row has non-finite, tiny or masked entries) and ``p2`` =
+    ``sum_i |u_i|^2``. ``act``: None (all active), a column mask (M,) or a (c, M) mask.
+    Returns True when every agent of the block is active with finite errors (then ``rowmax``
+    covers all of ``e``)."""
+    p2[...] = np.einsum("tmi,tmi->t", u, u)
+    if act is not None and act.ndim == 1:
+        e = e[:, act]
+        act = None
+        full = False
+    else:
+        full = act is None
+    if e.shape[1] == 0:
+        rowmax[...] = np.nan
+        return False
+    if act is None:
+        sq = np.multiply(e, e)
+        m = np.add(sq[..., 0], sq[..., 1]).max(axis=1)
+        if np.all(np.isfinite(m)) and np.all(m >= 1e-290):
+            np.sqrt(m, out=rowmax)
+            return full
+    rowmax[...] = _norm_max_rows(e, act)
+    return False
+
+
+def _chunk_rows(M: int) -> int:
+    """Rows per block of the metric passes (about 256 kB of errors: the block stays in cache)."""
+    return max(1, 16384 // max(M, 1))
+
+
+# --------------------------------------------------------------------------- distances
 def min_distance(body: np.ndarray, max_samples: int | None = None) -> float:
     """Smallest distance between two robots over (at most ``max_samples``) samples; the default
     budget is ``5e4`` robot-samples (2000 samples for M <= 25, 50 for M = 1000, 20 beyond)."""
@@ -228,21 +426,76 @@ def min_distance(body: np.ndarray, max_samples: int | None = None) -> float:
         max_samples = int(np.clip(5e4 // M, 20, 2000))
     step = max(1, math.ceil(T / max_samples))
     best = np.inf
-    if M <= 64:  # all sampled pairs at once, in chunks
-        iu = np.triu_indices(M, 1)
+    if M <= 128:  # all sampled pairs at once, in blocks: squared distances, then the exact one
+        iu = _triu(M)
         P = body[::step]
-        for c in range(0, len(P), 256):
-            Q = P[c : c + 256]
-            d = np.hypot(Q[:, iu[0], 0] - Q[:, iu[1], 0], Q[:, iu[0], 1] - Q[:, iu[1], 1])
-            best = min(best, float(d.min()))
+        per = 256 if M <= 64 else max(1, 65536 // len(iu[0]))
+        best2, where = np.inf, None
+        for c in range(0, len(P), per):
+            Q = P[c : c + per]
+            dx = Q[:, iu[0], 0] - Q[:, iu[1], 0]
+            dy = Q[:, iu[0], 1] - Q[:, iu[1], 1]
+            d2 = dx * dx
+            d2 += dy * dy
+            k = int(np.argmin(d2))  # NaN-first like min()
+            v = d2.flat[k]
+            if not (1e-290 <= v < np.inf):  # NaN or underflow: the exact distances of this block
+                d = np.hypot(dx, dy)
+                best = min(best, float(d.min()))
+                continue
+            if v < best2:
+                best2, where = v, (dx.flat[k], dy.flat[k])
+        if where is not None:
+            best = min(best, float(np.hypot(*where)))
         return best
     for k in range(0, T, step):
         p = body[k]
-        dd, _ = cKDTree(p).query(p, k=2)
-        best = min(best, float(dd[:, 1].min()))
+        d = _closest_pair(p)
+        if d is None:
+            dd, _ = cKDTree(p).query(p, k=2)
+            d = float(dd[:, 1].min())
+        best = min(best, d)
     return best
 
 
+def _closest_pair(p: np.ndarray, max_offset: int = 64) -> float | None:
+    """Exact smallest distance between the points ``p`` (n x 2) by a sweep along the wider
+    axis: in sorted order the gap along that axis grows with the index offset, so once no pair
+    ``offset`` apart is closer along it than the best distance so far, none further apart is
+    (None when that needs more than ``max_offset`` offsets, or for non-finite points: the
+    caller then uses a k-d tree)."""
+    if not np.all(np.isfinite(p)):
+        return None
+    ax = 0 if np.ptp(p[:, 0]) >= np.ptp(p[:, 1]) else 1
+    q = p[np.argsort(p[:, ax], kind="stable")]
+    s = q[:, ax]
+    best2 = np.inf
+    for k in range(1, len(q)):
+        if k > max_offset:
+            return None
+        if k > 3:  # the first offsets always run: they give the bound
+            gap = s[k:] - s[:-k]
+            sel = gap * gap < best2
+            if not sel.any():
+                break
+            d = q[k:][sel] - q[:-k][sel]
+        else:
+            d = q[k:] - q[:-k]
+        best2 = min(best2, float(np.min(np.einsum("ij,ij->i", d, d))))
+    return float(np.sqrt(best2))
+
+
+_TRIU: dict = {}
+
+
+def _triu(M: int) -> tuple[np.ndarray, np.ndarray]:
+    iu = _TRIU.get(M)
+    if iu is None:
+        iu = _TRIU[M] = np.triu_indices(M, 1)
+    return iu
+
+
+# ----------------------------------------------------------------------------- metrics
 def compute_metrics(
     t: np.ndarray,
     errors: np.ndarray,
@@ -257,15 +510,72 @@ def compute_metrics(
 ) -> SimMetrics:
     """Metrics of a run (module docstring). ``phases`` holds ``t0, t1, velocity`` and the
     closed-form ``predicted`` steady error (M x 2 or None) for each constant-velocity piece."""
-    act = status == 0
-    norms = np.hypot(errors[..., 0], errors[..., 1])
-    clean = bool(act.all()) and bool(np.isfinite(norms).all())  # the common case: no masking
-    if not clean:
-        norms = np.where(act & np.isfinite(norms), norms, np.nan)
-    with np.errstate(all="ignore"):
-        E0 = float(np.nanmax(norms[0])) if np.any(np.isfinite(norms[0])) else 0.0
+    errors = np.asarray(errors)
+    fr = Frames(errors.shape[0], errors.shape[1], errors=errors, status=np.asarray(status))
+    return metrics_of_frames(t, fr, inputs, points, body, phases, abscissas, stopped, tol)
+
+
+def metrics_of_frames(
+    t: np.ndarray,
+    fr: Frames,
+    inputs: np.ndarray,
+    points: np.ndarray,
+    body: np.ndarray,
+    phases: list[dict],
+    abscissas: list[tuple[float, str]],
+    stopped: bool,
+    tol: float | None = None,
+    row_stats: tuple[np.ndarray, np.ndarray] | None = None,
+) -> SimMetrics:
+    """:func:`compute_metrics` on errors given block by block (``errors`` is never built).
+
+    ``row_stats = (rowmax, p2)``: the per-row figures of :func:`block_row_stats` when the engine
+    has computed them as it wrote the outputs (then there is no pass over the run here).
+
+    One pass over the run gives, per output row, the largest error norm over the active agents
+    (squared norms, exact ``hypot`` where a row needs it: non-finite or masked entries) and the
+    input power; every figure that is a maximum of norms is then re-evaluated exactly on its
+    row. Settling: rows whose fate follows from ``|max_i |eps_i| -+ max_i |ss_i||`` against
+    the tolerance (triangle inequality, with a 1e-9 relative margin) are not revisited; the
+    others are checked exactly, from the end of the phase backwards, up to the last row above
+    the tolerance. Results equal the direct definitions except for the summation order of the
+    steady-error means (rounding).
+    """
+    T, M = fr.T, fr.M
+    CH = _chunk_rows(M)
+    buf = np.empty((min(CH, max(T, 1)), M, 2))
+    if row_stats is None:
+        # max_i |eps_i(t_k)| over the active agents with finite errors (NaN: none), input power
+        rowmax = np.empty(T)
+        p2 = np.empty(T)
+        for a in range(0, T, CH):
+            b = min(T, a + CH)
+            block_row_stats(fr.errors(a, b, buf), inputs[a:b], fr.active(a, b), rowmax[a:b], p2[a:b])
+        slack = 0.0
+    else:
+        rowmax, p2 = row_stats
+        # the engine's rows come from its own errors e, not from (y - h) - r: rounding apart
+        scale = float(np.nanmax(rowmax, initial=0.0)) if np.any(np.isfinite(rowmax)) else 0.0
+        if fr.pieces is not None:
+            offs = [np.abs(p.offsets[np.isfinite(p.offsets)]) for p in fr.pieces]
+            scale += max((float(o.max()) for o in offs if o.size), default=0.0)
+        if fr.R is not None and len(fr.R):
+            scale += float(np.max(np.abs(fr.R)))
+        slack = 1e-13 * scale
+
+    def exact_max(lo: int, hi: int) -> float:
+        """Largest error norm over rows [lo, hi) (exact on the maximising row), 0 if none."""
+        seg = rowmax[lo:hi]
+        if hi <= lo or not np.any(np.isfinite(seg)):
+            return 0.0
+        k = lo + int(np.nanargmax(seg))
+        return float(_norm_max_rows(fr.errors(k, k + 1, buf), fr.active(k, k + 1))[0])
+
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        E0 = exact_max(0, 1) if T else 0.0
         tol_v = float(tol) if tol is not None else max(0.02 * E0, 0.02)
-        peak = float(np.nanmax(norms)) if np.any(np.isfinite(norms)) else 0.0
+        peak = exact_max(0, T)
     out_phases = []
     for ph in phases:
         sel = np.nonzero((t >= ph["t0"] - 1e-12) & (t <= ph["t1"] + 1e-12))[0]
@@ -275,23 +585,14 @@ def compute_metrics(
         tail = sel[t[sel] >= t1 - 0.1 * (t1 - t0) - 1e-12]
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            if clean:
-                ss = errors[tail].mean(axis=0)
-                es = errors[sel[0] : sel[-1] + 1]
-                dmax = np.hypot(es[..., 0] - ss[None, :, 0], es[..., 1] - ss[None, :, 1]).max(axis=1)
-            else:
-                ea = np.where(act[tail][..., None], errors[tail], np.nan)
-                ss = np.nanmean(ea, axis=0) if len(tail) else np.full(errors.shape[1:], np.nan)
-                dev = np.hypot(errors[sel, :, 0] - ss[None, :, 0], errors[sel, :, 1] - ss[None, :, 1])
-                dev = np.where(act[sel], dev, np.nan)
-                dmax = np.nanmax(np.where(np.isfinite(dev), dev, -np.inf), axis=1)
-        bad = np.nonzero(dmax > tol_v)[0]
-        if len(bad) == 0:
+            ss = _tail_mean(fr, tail, buf, CH)
+            last_bad = _last_bad(fr, int(sel[0]), int(sel[-1]) + 1, ss, tol_v, rowmax, slack, buf, CH)
+        if last_bad is None:
             ts = t0
-        elif bad[-1] == len(sel) - 1:
+        elif last_bad == int(sel[-1]):
             ts = None
         else:
-            ts = float(t[sel[bad[-1] + 1]])
+            ts = float(t[last_bad + 1])
         ss_norm = np.linalg.norm(ss, axis=1)
         entry = {
             "t0": t0,
@@ -312,15 +613,11 @@ def compute_metrics(
         out_phases.append(entry)
     settle = out_phases[0]["settling_time"] if out_phases else None
     dtv = np.diff(t)
-    p2 = np.einsum("tmi,tmi->t", inputs, inputs)
     effort = float(np.sum(0.5 * (p2[1:] + p2[:-1]) * dtv)) if len(t) > 1 else 0.0
-    T = len(t)
-    last = norms[int(0.9 * T) :] if T else norms
-    with np.errstate(all="ignore"):
-        end_err = float(np.nanmax(last)) if np.any(np.isfinite(last)) else 0.0
-    first = norms[: max(1, T // 2)]
-    with np.errstate(all="ignore"):
-        early = float(np.nanmax(first)) if np.any(np.isfinite(first)) else 0.0
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        end_err = exact_max(int(0.9 * T), T) if T else 0.0
+        early = exact_max(0, max(1, T // 2))
     growth = end_err / max(early, E0, tol_v)
     diverging = bool(stopped or growth > 10 or not np.isfinite(growth))
     a_final, method = abscissas[-1] if abscissas else (float("nan"), "not computed")
@@ -363,3 +660,90 @@ def compute_metrics(
         float(growth),
         tuple(reasons),
     )
+
+
+def _tail_mean(fr: Frames, tail: np.ndarray, buf: np.ndarray, CH: int) -> np.ndarray:
+    """Steady error: mean of ``eps_i`` over the tail rows where agent i is active (NaN values
+    skipped, NaN where there is none) — ``nanmean`` of the masked errors, by blocks."""
+    M = fr.M
+    if len(tail) == 0:
+        return np.full((M, 2), np.nan)
+    lo, hi = int(tail[0]), int(tail[-1]) + 1
+    acc = np.zeros((M, 2))
+    cnt = np.zeros((M, 2))
+    for a in range(lo, hi, CH):
+        b = min(hi, a + CH)
+        e = fr.errors(a, b, buf)
+        act = fr.active(a, b)
+        if act is None and np.isfinite(e).all():
+            acc += e.sum(axis=0)
+            cnt += b - a
+        else:
+            ok = ~np.isnan(e)
+            if act is not None:
+                ok &= act[..., None]
+            acc += np.where(ok, e, 0.0).sum(axis=0)
+            cnt += ok.sum(axis=0)
+    return acc / cnt
+
+
+def _bad_rows(fr: Frames, a: int, b: int, ss: np.ndarray, tol: float, buf: np.ndarray) -> np.ndarray:
+    """``max_i |eps_i - ss_i| > tol`` per row of ``[a, b)``, over the active agents with a
+    finite deviation (exact: squared deviations, ``hypot`` on rows within rounding of tol)."""
+    e = fr.errors(a, b, buf)
+    act = fr.active(a, b)
+    d0 = e[..., 0] - ss[None, :, 0]
+    d1 = e[..., 1] - ss[None, :, 1]
+    valid = np.isfinite(d0) & np.isfinite(d1)
+    if act is not None:
+        valid &= act
+    if not (tol > 0):
+        dev = np.where(valid, np.hypot(d0, d1), -np.inf)
+        return dev.max(axis=1, initial=-np.inf) > tol
+    q = d0 * d0
+    q += d1 * d1
+    qm = np.where(valid, q, -np.inf).max(axis=1, initial=-np.inf)
+    tol2 = tol * tol
+    bad = qm > tol2 * (1 + 1e-12)
+    amb = np.nonzero(~bad & (qm >= tol2 * (1 - 1e-12)))[0]
+    for r in amb:
+        dev = np.hypot(d0[r], d1[r])[valid[r]]
+        bad[r] = dev.size > 0 and float(dev.max()) > tol
+    return bad
+
+
+def _last_bad(
+    fr: Frames,
+    s0: int,
+    s1: int,
+    ss: np.ndarray,
+    tol: float,
+    rowmax: np.ndarray,
+    slack: float,
+    buf: np.ndarray,
+    CH: int,
+) -> int | None:
+    """Last row of ``[s0, s1)`` with ``max_i |eps_i - ss_i| > tol`` (None if there is none);
+    ``rowmax`` is accurate to ``slack`` (absolute) and 1e-9 (relative)."""
+    fin = np.isfinite(ss[:, 0]) & np.isfinite(ss[:, 1])
+    smax = float(np.max(np.hypot(ss[fin, 0], ss[fin, 1]), initial=0.0))
+    rm = rowmax[s0:s1]
+    if tol > 0:
+        # |eps_i - ss_i| <= |eps_i| + |ss_i|: rows certainly within the tolerance (NaN: no agent)
+        undecided = rm + smax >= tol * (1 - 1e-9) - slack
+        # |eps_i - ss_i| >= |eps_i| - |ss_i| for the maximising agent (its ss is finite)
+        sure = np.nonzero(rm - smax > tol * (1 + 1e-9) + slack)[0] if fin.all() else np.zeros(0, int)
+    else:
+        undecided = np.ones(s1 - s0, bool)
+        sure = np.zeros(0, int)
+    first = int(sure[-1]) + 1 if len(sure) else 0  # rows after the last certain one
+    hi = s1 - s0
+    while hi > first:
+        lo = max(first, hi - CH)
+        und = undecided[lo:hi]
+        if und.any():
+            bad = _bad_rows(fr, s0 + lo, s0 + hi, ss, tol, buf) & und
+            if bad.any():
+                return s0 + lo + int(np.nonzero(bad)[0][-1])
+        hi = lo
+    return s0 + int(sure[-1]) if len(sure) else None
