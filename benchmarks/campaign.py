@@ -6,7 +6,8 @@ reference controller C(s) = (s^2+s+1)/((s+1)(2s+1)(s^2+2s+5)); a seeded random s
 analysis (k*, margins, DIC and Assumption 1 after the loss) and a 20 s simulation (exact engine,
 output every 0.1 s). Back ends: one process; ``ProcessPoolExecutor`` on all cores; a
 ``dask.distributed.LocalCluster`` with 2 worker processes of one thread each (start-up of the
-cluster not timed; start-up of the process pool is). Speed-up: serial wall time over that of
+cluster and the workers' first imports not timed; start-up of the process pool is).
+Speed-up: serial wall time over that of
 processes / of the cluster; worker utilization separates the runner's overhead from CPU
 contention on a shared machine. The tables of the three back ends are checked to be equal.
 Run: ``python benchmarks/campaign.py [--sizes 100 1000]``."""
@@ -82,6 +83,9 @@ def main() -> None:
         timed(n, "processes", workers=cores)
     child_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        # the workers are fresh interpreters: import nisynth there before timing (the process
+        # pool forks from this warmed process and needs no such step)
+        campaign(prob, sweep(8), dask=cl.scheduler_address, progress=False)
         for n in args.sizes:
             timed(n, "dask", dask=cl.scheduler_address)
         from distributed import Client
