@@ -7,6 +7,7 @@ import json
 import multiprocessing as mp
 import os
 import signal
+import warnings
 from types import SimpleNamespace
 
 import pytest
@@ -139,11 +140,22 @@ def test_a_lost_dask_worker_is_retried_and_never_recorded_as_a_result(monkeypatc
         return real(ctx, spec)
 
     monkeypatch.setattr(runner, "run_scenario", flaky)
+    # the in-process workers run scenarios in threads that enter and leave
+    # warnings.catch_warnings (not thread-safe), which can drop a recorder installed by
+    # pytest.warns in this thread: record the runner's warning calls themselves instead
+    seen: list[tuple[str, type]] = []
+    warn = warnings.warn
+
+    def record(message, category=UserWarning, stacklevel=1, **kw):
+        seen.append((str(message), category))
+        return warn(message, category, stacklevel + 1, **kw)
+
+    monkeypatch.setattr(runner.warnings, "warn", record)
     with distributed.LocalCluster(
         n_workers=2, processes=False, threads_per_worker=1, dashboard_address=None
     ) as cl:
-        with pytest.warns(RuntimeWarning, match="KilledWorker"):
-            res = campaign(prob, dask=cl.scheduler_address, progress=False)
+        res = campaign(prob, dask=cl.scheduler_address, progress=False)
+    assert any(c is RuntimeWarning and "KilledWorker" in m for m, c in seen), seen
     assert failed and res.status == "complete"
     assert [r["status"] for r in res.rows] == ["ok"] * len(serial)
     assert_same_results(serial.table(), res.table())
