@@ -343,6 +343,7 @@ def _lossless_32():
     return coeffs(sp.Poly(num, S)), coeffs(sp.Poly(den, S)), ws
 
 
+@pytest.mark.slow
 def test_order_32_lossless_with_wide_spread_is_decided_without_overflow():
     num, den, ws = _lossless_32()
     assert len(den) == 33 and ws[0] == F(1, 1000) and ws[-1] == 10**6

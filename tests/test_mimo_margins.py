@@ -13,7 +13,13 @@ from nisynth.analysis.mimo_margins import MIMOLoopMargins, _channel_loop, disk_m
 
 
 @pytest.mark.parametrize(
-    "num,den", [([1], [1, 1]), ([2, 1], [1, 3, 2, 0]), ([4], [1, 2, 3, 1]), ([1, 1, 1], [2, 7, 17, 17, 5, 0])]
+    "num,den",
+    [
+        ([1], [1, 1]),
+        pytest.param([2, 1], [1, 3, 2, 0], marks=pytest.mark.slow),
+        pytest.param([4], [1, 2, 3, 1], marks=pytest.mark.slow),
+        pytest.param([1, 1, 1], [2, 7, 17, 17, 5, 0], marks=pytest.mark.slow),
+    ],
 )
 def test_siso_disk_margin_matches_python_control_on_a_dense_grid(num, den):
     w = np.logspace(-3, 3, 200_001)
