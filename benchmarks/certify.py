@@ -22,16 +22,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import nisynth as ni  # noqa: E402
 
 
-def modal_system(n: int, m: int = 3, seed: int = 0):
+def modal_system(n: int, m: int = 3, seed: int = 0, *, flip: bool = False, repeat: bool = False):
     """n/2 lightly damped modes psi psi^T/(s^2 + 2 zeta w s + w^2) plus a random orthogonal
-    state transform (so no structure is visible to the solver)."""
+    state transform (so no structure is visible to the solver). ``flip``: every fifth residue
+    of the wrong sign (not NI); ``repeat``: the first two modes share frequency and damping
+    (repeated eigenvalues)."""
     rng = np.random.default_rng(seed)
     k = n // 2
     w = 10 ** rng.uniform(np.log10(0.5), np.log10(20), k)
     z = rng.uniform(0.005, 0.05, k)
+    if repeat:
+        w[1], z[1] = w[0], z[0]
     psi = rng.standard_normal((k, m))
+    sign = np.ones(k)
+    if flip:
+        sign[::5] = -1.0
     A = sla.block_diag(*[np.array([[0.0, 1], [-wi * wi, -2 * zi * wi]]) for wi, zi in zip(w, z)])
-    B = np.vstack([np.vstack([np.zeros((1, m)), p[None]]) for p in psi])
+    B = np.vstack([np.vstack([np.zeros((1, m)), s * p[None]]) for p, s in zip(psi, sign)])
     C = np.hstack([np.hstack([p[:, None], np.zeros((m, 1))]) for p in psi])
     Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
     return (Q.T @ A @ Q, Q.T @ B, C @ Q, np.zeros((m, m)))

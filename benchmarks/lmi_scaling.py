@@ -25,10 +25,10 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-import scipy.linalg as sla  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import nisynth as ni  # noqa: E402
+from benchmarks.certify import modal_system as _modal  # noqa: E402
 
 #: the plain LMI is run up to this order (beyond, an interior-point solve takes many minutes)
 BASELINE_MAX_N = 60
@@ -36,21 +36,9 @@ BASELINE_MAX_N = 60
 SPECTRAL_MAX_N = 400
 
 
-def modal_system(n: int, m: int = 2, seed: int = 0, flip: bool = False):
-    """Dense realization of ``n/2`` NI modes (every fifth residue sign flipped when ``flip``)."""
-    rng = np.random.default_rng(seed)
-    k = n // 2
-    w = 10 ** rng.uniform(np.log10(0.5), np.log10(20), k)
-    z = rng.uniform(0.005, 0.05, k)
-    psi = rng.standard_normal((k, m))
-    sign = np.ones(k)
-    if flip:
-        sign[::5] = -1.0  # several negative residues: not NI whatever the other modes do
-    A = sla.block_diag(*[np.array([[0.0, 1.0], [-wi * wi, -2 * zi * wi]]) for wi, zi in zip(w, z)])
-    B = np.vstack([np.vstack([np.zeros((1, m)), s * p[None]]) for p, s in zip(psi, sign)])
-    C = np.hstack([np.hstack([p[:, None], np.zeros((m, 1))]) for p in psi])
-    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
-    return Q.T @ A @ Q, Q.T @ B, C @ Q, np.zeros((m, m))
+def modal_system(n: int, flip: bool = False):
+    """Two-input modal system of ``benchmarks/certify.py`` (every fifth residue flipped: not NI)."""
+    return _modal(n, m=2, flip=flip)
 
 
 def plain_lmi(A, B, C) -> tuple[str, float]:

@@ -8,35 +8,20 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import nisynth as ni
 import nisynth.certify.lmi  # noqa: F401  (the package exports a function of the same name)
+from benchmarks.certify import modal_system as _modal
 from nisynth.certify.certificate import Check
 
 lmi = sys.modules["nisynth.certify.lmi"]
 
 
-def modal_system(n: int, m: int = 2, seed: int = 0, flip: bool = False, repeat: bool = False):
-    """Dense realization of ``n/2`` NI modes; ``flip``: every fifth residue of the wrong sign (not NI);
-    ``repeat``: two modes share a frequency and damping (repeated eigenvalues)."""
-    rng = np.random.default_rng(seed)
-    k = n // 2
-    w = 10 ** rng.uniform(np.log10(0.5), np.log10(20), k)
-    z = rng.uniform(0.005, 0.05, k)
-    if repeat:
-        w[1], z[1] = w[0], z[0]
-    psi = rng.standard_normal((k, m))
-    sign = np.ones(k)
-    if flip:
-        sign[::5] = -1.0  # several negative residues: not NI whatever the other modes do
-    A = sla.block_diag(*[np.array([[0.0, 1.0], [-wi * wi, -2 * zi * wi]]) for wi, zi in zip(w, z)])
-    B = np.vstack([np.vstack([np.zeros((1, m)), s * p[None]]) for p, s in zip(psi, sign)])
-    C = np.hstack([np.hstack([p[:, None], np.zeros((m, 1))]) for p in psi])
-    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
-    return Q.T @ A @ Q, Q.T @ B, C @ Q, np.zeros((m, m))
+def modal_system(n: int, seed: int = 0, flip: bool = False, repeat: bool = False):
+    """The two-input modal benchmark system (``benchmarks/certify.py``)."""
+    return _modal(n, m=2, seed=seed, flip=flip, repeat=repeat)
 
 
 def _exact_product(X: np.ndarray, Y: np.ndarray) -> list[list[Fraction]]:

@@ -419,7 +419,7 @@ def test_neighbour_list_returns_exactly_the_close_pairs():
     p = rng.uniform(-1, 1, (M, 2))
     nl = NeighbourList(R, 0.1)
     for step in range(80):
-        p = p + rng.normal(scale=0.02, size=p.shape)
+        p = p + rng.normal(scale=0.005, size=p.shape)  # small moves: the list is reused
         if step == 40:
             p[3] = np.nan  # a non-finite position: measured directly
         if step == 41:
@@ -430,7 +430,9 @@ def test_neighbour_list_returns_exactly_the_close_pairs():
         np.testing.assert_array_equal(pr, ref)
         np.testing.assert_allclose(dp, p[pr[:, 0]] - p[pr[:, 1]], rtol=0, atol=0)
         np.testing.assert_allclose(dist, np.hypot(dp[:, 0], dp[:, 1]), rtol=1e-15)
-    assert 1 < nl.rebuilds < 80
+    # rebuilt at the start, after the non-finite position and when agents moved past half the
+    # skin, but reused on most steps (7 rebuilds in 80 steps for this seed)
+    assert 2 <= nl.rebuilds <= 20
 
 
 def test_cbf_run_keeps_safe_distance_with_warm_start():
