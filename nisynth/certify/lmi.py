@@ -167,8 +167,8 @@ n      path                  time (compile / Clarabel)                          
 =====  ====================  =================================================  ========
 
 With the blockwise verification (``m = 2``, ``benchmarks/lmi_scaling.py``, same machine under
-load): n = 200 in 1.5 s, n = 1000 in 26-30 s, each re-verified; the plain cvxpy + Clarabel
-Y-lemma ends "optimal_inaccurate" at n = 20-60, 5-6 x slower than nisynth there.
+load): n = 200 in 0.3 s, n = 1000 in 15 s, each re-verified; the plain cvxpy + Clarabel
+Y-lemma ends "optimal_inaccurate" at n = 20-60, 5.5-6.9 x slower than nisynth there.
 
 Re-check residuals in all these runs: relative equality residual <= 1.6e-12, face residual
 <= 1e-12, distance to the exact face <= 5e-9. The dense LMI stops being usable around
