@@ -441,7 +441,11 @@ def _ss2tf_noise(seed: int):
 @pytest.mark.parametrize("seed, sign", [(13, 1), (14, -1)])
 def test_rounding_noise_from_ss2tf_still_makes_the_verdict_inconclusive(seed, sign):
     _, (num, den) = _ss2tf_noise(seed)
-    assert num[0] == 0 and 0 < sign * num[1] < 1e-15 and num[2] == pytest.approx(1.8)
+    # the noise ss2tf leaves in s^5 depends on the machine's BLAS kernels (its size and sign
+    # differ between CPUs); fix it to two units in the last place of the next coefficient
+    assert num[0] == 0 and abs(num[1]) < 1e-13 and num[2] == pytest.approx(1.8)
+    num = num.copy()
+    num[1] = sign * 2 * np.spacing(num[2])
     # binary64 data: relative degree one with CB = num[1]; SSNI needs CB > 0, NI needs CB >= 0
     bad, good = ("ssni", "sni") if sign > 0 else ("ni", "ssni")
     c = ni.certify((num, den), bad, method="exact")
@@ -452,7 +456,9 @@ def test_rounding_noise_from_ss2tf_still_makes_the_verdict_inconclusive(seed, si
 
 
 def test_similarity_noise_in_cb_of_state_space_still_fires():
-    (A, B, C, D), _ = _ss2tf_noise(14)
+    # the first similarity whose C B is rounding noise rather than an exact zero (which seeds
+    # give which depends on the machine's BLAS kernels)
+    (A, B, C, D), _ = next(m for m in map(_ss2tf_noise, range(14, 64)) if (m[0][2] @ m[0][1])[0, 0] != 0)
     cb = (C @ B)[0, 0]
     assert 0 < abs(cb) < 1e-14
     c = ni.certify((A, B, C, D), "ni" if cb < 0 else "ssni", method="exact")
