@@ -567,3 +567,28 @@ def test_shallow_dip_is_refuted_against_the_rounding_of_h():
     cert = certify_lmi(case.system(), "ni")
     assert cert.verdict == "fails", cert.explain()
     assert cert.witness["lambda_min_H"] < 0
+
+
+# ------------------------------------------------------------------ audit findings (seed 11)
+# Three wrong LMI verdicts of `python benchmarks/certify_audit.py --n 1500 --seed 11 --methods lmi`;
+# the truth is decided by the generator in exact rational arithmetic (tests/generators.py).
+AUDIT_CASES = [
+    # a hidden (uncontrollable) mode at +9.76e-14, within rounding of the axis, was dropped
+    # by minreal and the minimal part certified: exact says not NI (hidden RHP pole)
+    (11000984, "hidden"),
+    # poles on the imaginary axis whose residues are real only to rounding (float input):
+    # the witness met the axis equalities to a tolerance only
+    (11000563, "axis"),
+    # rational SSNI input whose float minreal dropped 3 of 12 modes: the failure was the
+    # reduced system's, not the model's
+    (11000529, "freq_gap"),
+]
+
+
+@pytest.mark.parametrize("seed, cls", AUDIT_CASES)
+def test_audit_lmi_findings_are_no_longer_wrong(seed, cls):
+    from generators import judge, random_case
+
+    case = random_case(seed, cls, None, max_order=12)
+    cert = certify_lmi(as_system(case.system()), case.prop)
+    assert judge(case, cert.verdict, "lmi") in ("correct", "inconclusive_ok"), cert.explain()

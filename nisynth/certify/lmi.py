@@ -2166,10 +2166,38 @@ def _hidden_modes_undecided(prep) -> Check | None:
     if prep.realization != "internal" or prep.original.n == 0 or prep.minimal.n == prep.original.n:
         return None
     hidden = np.asarray(prep.reduction.hidden, complex)
-    if hidden.size == 0 or not np.any(hidden.real > 0):
+    if hidden.size == 0:
         return None
     Ab = sla.matrix_balance(prep.original.A, permute=False)[0]
     po = _poles(Ab)
+    near = [int(np.argmin(np.abs(po.ev - h))) for h in hidden]
+    blurred = [k for k in near if po.axis[k] and po.ev[k].real != 0.0]
+    if blurred:
+        # within rounding of the axis but not computed exactly on it: open left half plane, axis
+        # or open right half plane is below the resolution of the floating-point data
+        k = blurred[0]
+        verdict = _exact_verdict(prep, prep.prop)
+        if verdict is None or verdict == "inconclusive":
+            return Check(
+                "hidden modes stable",
+                None,
+                float(po.ev[k].real),
+                float(po.err[k]),
+                f"the minimal realization removed the mode {complex(po.ev[k]):.6g}, an "
+                "eigenvalue of the model's A within its rounding error of the imaginary axis: "
+                "whether this hidden mode lies in the open right half plane is below the "
+                "resolution of the data",
+            )
+        if verdict == "fails":
+            return Check(
+                "hidden modes stable",
+                False,
+                float(po.ev[k].real),
+                float(po.err[k]),
+                f"the minimal realization removed the mode {complex(po.ev[k]):.6g}, within "
+                "rounding of the imaginary axis; the exact rational method decides the "
+                "model's coefficients: the property fails",
+            )
     for h in hidden[hidden.real > 0]:
         k = int(np.argmin(np.abs(po.ev - h)))
         if po.ev[k].real > ROOM * po.err[k] and abs(po.ev[k].imag) <= po.err[k]:
@@ -2225,7 +2253,30 @@ def _inconclusive(prep, prop, checks, reasons, witness=None, solver=None) -> Cer
     )
 
 
-def _fails(prep, prop, checks, reasons, witness=None, solver=None) -> Certificate:
+def _fails(prep, prop, checks, reasons, witness=None, solver=None, *, on_model=False) -> Certificate:
+    """A "fails" certificate, or "inconclusive" when the failure is not the model's.
+
+    A failure found on a minimal realization that floating-point ``minreal`` reduced (states
+    removed) is a property of the reduced system: a mode removed by a tolerance can carry the
+    violation's sign when the model lies within that tolerance of the boundary. It stands when
+    the reduction was not in doubt (MIMO) or the exact rational method confirms it (SISO);
+    otherwise the verdict is "inconclusive". ``on_model=True``: the evidence was read off the
+    model itself.
+    """
+    reduced = prep.minimal.n < prep.original.n
+    if reduced and not on_model:
+        confirmed = _exact_verdict(prep, prop) == "fails" if prep.original.is_siso else prep.marginal is None
+        if not confirmed:
+            why = (
+                "the failure was found on the floating-point minimal realization, which removed "
+                f"{prep.original.n - prep.minimal.n} mode(s) by a tolerance, and "
+                + (
+                    "the exact rational method does not confirm it for the model's coefficients"
+                    if prep.original.is_siso
+                    else "whether those modes are hidden is itself undecided"
+                )
+            )
+            return _inconclusive(prep, prop, checks, list(reasons) + [why], witness, solver)
     return Certificate(
         prop,
         "fails",
@@ -2302,7 +2353,12 @@ def _certify_lmi(
     if hchk is not None:
         if hchk.passed is False:
             return _fails(
-                prep, prop, list(prep.checks) + [hchk], [hchk.detail], {"pole": complex(hchk.value, 0.0)}
+                prep,
+                prop,
+                list(prep.checks) + [hchk],
+                [hchk.detail],
+                {"pole": complex(hchk.value, 0.0)},
+                on_model=True,
             )
         return _inconclusive(prep, prop, list(prep.checks) + [hchk], [hchk.detail])
     mchk = _minimal_matches(prep.original, prep.minimal)
@@ -3335,8 +3391,11 @@ def _boundary_gate(prep, prop: str, info: dict) -> Check | None:
     inexact_face = red.get("face_exact") is False
     if not prep.original.is_siso:
         return None
+    # poles on the imaginary axis: the lemma's equalities there (real, PSD residues) hold for
+    # the witness only to a tolerance, so even an exact realization is not proved by it
+    axis = prep.minimal.n > 0 and bool(np.any(_poles(prep.minimal.A).axis))
     rc = _exact_realization_check(prep)
-    if rc is not None and rc.passed is True and not (numerical_face or inexact_face):
+    if rc is not None and rc.passed is True and not (numerical_face or inexact_face or axis):
         return rc
     try:
         from .exact import certify_exact
@@ -3346,7 +3405,9 @@ def _boundary_gate(prep, prop: str, info: dict) -> Check | None:
     except Exception:  # noqa: BLE001 - no exact confirmation: the verdict stays undecided
         verdict = None
     why = (
-        "a face found numerically (H touches zero)"
+        "equalities at imaginary-axis poles met to a tolerance"
+        if axis
+        else "a face found numerically (H touches zero)"
         if numerical_face
         else "eigenvalues of CB + B^T C^T zero only to rounding"
         if inexact_face
