@@ -31,6 +31,7 @@ from scipy.optimize import brentq
 
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError
+from ..freq import ReturnRatio, freq_range, match_spectra, matrix_stability
 from ..lti import as_system
 from .loop_margins import fmt_value
 
@@ -101,8 +102,6 @@ class HeteroMargins:
 
 def _unit_crossings(T: Any, k: float, wlo: float, whi: float, extra: np.ndarray) -> tuple[list, int]:
     """Unit-modulus crossings ``(w, lambda)`` of the eigenvalue branches of ``k T(jw)``."""
-    from .kstar import _match
-
     w = np.unique(np.concatenate([np.geomspace(wlo, whi, 600), extra[(extra > wlo) & (extra < whi)]]))
     lam = k * T(w)
     out: list[tuple[float, complex]] = []
@@ -114,7 +113,7 @@ def _unit_crossings(T: Any, k: float, wlo: float, whi: float, extra: np.ndarray)
 
     for i in range(len(w) - 1):
         la, lb = lam[i], lam[i + 1]
-        perm, ok = _match(la, lb)
+        perm, ok = match_spectra(la, lb)
         lb = lb[perm]
         fa, fb = np.log(np.abs(la) + 1e-300), np.log(np.abs(lb) + 1e-300)
         for j in np.nonzero(fa * fb < 0)[0]:
@@ -160,7 +159,7 @@ def hetero_margins(C: Any, net: Any, k: float, agents: Any, *, gains: Any = None
     -------
     HeteroMargins
     """
-    from .kstar import _freq_range, _ReturnRatio, _stability, as_lm, closed_loop_matrices, kstar
+    from .kstar import as_lm, closed_loop_matrices, kstar
 
     if (
         isinstance(k, bool)
@@ -180,13 +179,13 @@ def hetero_margins(C: Any, net: Any, k: float, agents: Any, *, gains: Any = None
     ks = kstar(Cs, net, agents=ags, gains=gains)
     A0, E = closed_loop_matrices(Cs, L, ags, gains)
     Acl = A0 + k * E
-    absc, status = _stability(Acl)
+    absc, status = matrix_stability(Acl)
     stable = status == "stable"
     warns = list(ks.warnings)
     if status == "undecided":
         warns.append("closed-loop stability at k is undecided (eigenvalues at the axis within their bounds)")
-    T = _ReturnRatio(Cs, L, ags, g)
-    wlo, whi, extra = _freq_range(Cs, ags)
+    T = ReturnRatio(Cs, L, ags, g)
+    wlo, whi, extra = freq_range(Cs, ags)
     cross, amb = _unit_crossings(T, k, wlo, whi, extra)
     if amb:
         warns.append(f"{amb} unit-circle crossing(s) could not be polished on a matched branch")

@@ -73,6 +73,14 @@ import scipy.linalg as sla
 from ..certify import certify
 from ..certify.certificate import Check, to_jsonable
 from ..errors import ShapeError
+from ..freq import (
+    certify_bracket,
+    freq_range,
+    loci_crossings,
+    matrix_stability,
+    newton_crossing,
+    refine_locus,
+)
 from ..lti import LTISystem, as_system, freqresp
 
 __all__ = ["FeedbackStability", "feedback_stability", "closed_loop", "GUARDIAN_MAX_STATES"]
@@ -324,18 +332,16 @@ class _LoopEig:
 def _loci_candidates(
     Gs: LTISystem, Cs: LTISystem, A0: np.ndarray, E: np.ndarray
 ) -> tuple[list[float], list[str]]:
-    from .kstar import _freq_range, _loci_crossings, _newton_crossing, _refine_locus
-
     warn: list[str] = []
     T = _LoopEig(Gs, Cs)
-    wlo, whi, extra = _freq_range(Cs, [Gs])
-    loci, unresolved = _loci_crossings(T, wlo, whi, extra, 1e-12)
+    wlo, whi, extra = freq_range(Cs, [Gs])
+    loci, unresolved = loci_crossings(T, wlo, whi, extra, 1e-12)
     if unresolved:
         warn.append(f"{unresolved} frequency intervals of the loci scan stayed ambiguous")
     cands = []
     for c in loci:
-        k0, w0 = _refine_locus(T, c)
-        kc, _wc, ok = _newton_crossing(A0, E, k0, w0)
+        k0, w0 = refine_locus(T, c)
+        kc, _wc, ok = newton_crossing(A0, E, k0, w0)
         cands.append(kc if ok and kc > 0 else k0)
     try:
         z = sla.eigvals(A0, -E)
@@ -349,8 +355,6 @@ def _alpha_from_candidates(
     A0: np.ndarray, E: np.ndarray, cands: list[float]
 ) -> tuple[float, list[tuple], str]:
     """Walk the intervals between candidates; return alpha*, the per-interval status and an error."""
-    from .kstar import _stability
-
     if A0.shape[0] == 0:  # a static loop (no states) with G(inf)C(inf) = 0: stable for every gain
         return math.inf, [(0.0, math.inf, "stable")], ""
 
@@ -362,7 +366,7 @@ def _alpha_from_candidates(
         rep = b / 2 if a == 0 else (2 * a if not math.isfinite(b) else math.sqrt(a * b))
         if not math.isfinite(rep):
             rep = 1.0
-        _, st = _stability(A0 + rep * E)
+        _, st = matrix_stability(A0 + rep * E)
         statuses.append((a, b, st))
         if st != "stable":
             break
@@ -612,8 +616,6 @@ def feedback_stability(
         reason = "hypotheses not met: " + ", ".join(failed) + "; decided by the exact closed-loop analysis"
 
     # --------------------------------------------------------------- closed loop, alpha*
-    from .kstar import _certify_bracket, _stability
-
     stable1: bool | None = None
     alpha, br, how = math.nan, (math.nan, math.nan), ""
     affine = hf_zero and not np.any(Cs.D @ Gs.D != 0)
@@ -627,9 +629,7 @@ def feedback_stability(
             warnings.append(fixed)
         if A0 is not None and math.isfinite(alpha) and alpha > 0 and br[1] / br[0] - 1 > rtol:
             # the enclosure is rigorous but wide: polish inside it on A(t) (Newton), keep the enclosure
-            from .kstar import _newton_crossing
-
-            k, _w, ok = _newton_crossing(A0, E, alpha, omega if math.isfinite(omega) else 0.0)
+            k, _w, ok = newton_crossing(A0, E, alpha, omega if math.isfinite(omega) else 0.0)
             if ok and br[0] <= k <= br[1]:
                 alpha = k
                 how += "; polished by Newton on A(t) inside the exact enclosure"
@@ -650,7 +650,7 @@ def feedback_stability(
         details["intervals"] = [[a, b, s] for a, b, s in statuses]
         if err:
             warnings.append(err)
-        st1 = _stability(A0 + E)[1] if A0.shape[0] else "stable"
+        st1 = matrix_stability(A0 + E)[1] if A0.shape[0] else "stable"
         stable1 = {"stable": True, "unstable": False}.get(st1)
         br = (alpha, alpha)
     else:
@@ -662,7 +662,7 @@ def feedback_stability(
         how = "not computed (algebraic loop)"
     # cross-check on the closed-loop state matrix around alpha*
     if A0 is not None and math.isfinite(alpha) and alpha > 0:
-        lo, hi, cw = _certify_bracket(A0, E, alpha, rtol)
+        lo, hi, cw = certify_bracket(A0, E, alpha, rtol)
         warnings += cw
         if not exact_bracket:
             br = (lo, hi)
@@ -778,8 +778,6 @@ def _has_axis_pole(S: LTISystem) -> bool:
 
 def _algebraic_loop_stable(Gs: LTISystem, Cs: LTISystem) -> bool | None:
     """Gain-1 loop with both feedthroughs: ``A_cl`` through ``(I - D_G D_C)^{-1}``."""
-    from .kstar import _stability
-
     m = Gs.m
     W = np.eye(m) - Gs.D @ Cs.D
     if np.linalg.cond(W) > 1e12:
@@ -791,5 +789,5 @@ def _algebraic_loop_stable(Gs: LTISystem, Cs: LTISystem) -> bool | None:
     A = sla.block_diag(Gs.A, Cs.A) + np.vstack([Gs.B @ Cu, Cs.B @ Cy])
     if A.shape[0] == 0:
         return True  # a well-posed static loop
-    st = _stability(A)[1]
+    st = matrix_stability(A)[1]
     return {"stable": True, "unstable": False}.get(st)

@@ -52,6 +52,15 @@ import scipy.sparse as sp
 
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, AssumptionError, ModelError, NetworkError, ShapeError
+from ..freq import (
+    ReturnRatio,
+    certify_bracket,
+    freq_range,
+    loci_crossings,
+    matrix_stability,
+    newton_crossing,
+    refine_locus,
+)
 from ..lti import LTISystem, as_system, freqresp
 from ..lti import readonly as _ro
 
@@ -836,224 +845,6 @@ def closed_loop_matrices(
     return A0.toarray(), E.toarray()
 
 
-def _eig_bounds(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues and their first-order error bounds ``eps ||A||_1 / s_j`` (LAPACK's EERRBD,
-    ``s_j = |y_j^H x_j|`` for unit left/right eigenvectors), computed on the balanced matrix
-    (a diagonal similarity by powers of two: the same eigenvalues, exactly, and usually far
-    smaller bounds for realizations with a wide range of magnitudes)."""
-    A, _ = sla.matrix_balance(A, permute=False)
-    w, vl, vr = sla.eig(A, left=True, right=True)
-    nrm = float(np.linalg.norm(A, 1))
-    yx = np.abs(np.sum(vl.conj() * vr, axis=0)) / (np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0))
-    err = _EPS * max(nrm, 1e-300) / np.maximum(yx, 1e-300)
-    return w, err
-
-
-def _stability(A: np.ndarray) -> tuple[float, str]:
-    """Spectral abscissa and a status ``"stable"``, ``"unstable"`` or ``"undecided"`` (certified by
-    the eigenvalue error bounds of :func:`_eig_bounds` with a factor 10 of room)."""
-    w = np.linalg.eigvals(A)
-    alpha = float(np.max(w.real))
-    scale = max(float(np.linalg.norm(A, 1)), 1e-300)
-    if alpha < -1e-6 * scale:
-        return alpha, "stable"
-    if alpha > 1e-6 * scale:
-        return alpha, "unstable"
-    w, err = _eig_bounds(A)
-    if np.all(w.real + 10 * err < 0):
-        return float(np.max(w.real)), "stable"
-    if np.any(w.real - 10 * err > 0):
-        return float(np.max(w.real)), "unstable"
-    return float(np.max(w.real)), "undecided"
-
-
-class _ReturnRatio:
-    """Eigenvalues of the return ratio ``T(jw) = (G ⊗ I)(I ⊗ C(jw))(L_M ⊗ I) blkdiag(G_i(jw))``
-    (loop broken at the agent inputs), batched over frequencies."""
-
-    def __init__(self, Cs: LTISystem, L: np.ndarray, agents: list[LTISystem], g: np.ndarray) -> None:
-        self.Cs, self.L, self.g, self.m = Cs, L, g, Cs.m
-        keys: dict[tuple, int] = {}
-        self.kind = []
-        self.models: list[LTISystem] = []
-        for a in agents:
-            key = (a.A.tobytes(), a.B.tobytes(), a.C.tobytes(), a.D.tobytes(), a.A.shape)
-            if key not in keys:
-                keys[key] = len(self.models)
-                self.models.append(a)
-            self.kind.append(keys[key])
-        self.kind = np.asarray(self.kind)
-        self.calls = 0
-
-    def __call__(self, w: np.ndarray) -> np.ndarray:
-        w = np.atleast_1d(np.asarray(w, dtype=float))
-        self.calls += w.size
-        Cj = freqresp(self.Cs, w)
-        R = np.stack([freqresp(a, w) for a in self.models], axis=0)  # U x K x m x m
-        L, g, m = self.L, self.g, self.m
-        if m == 1:
-            Gd = R[self.kind, :, 0, 0].T  # K x M
-            T = (g[None, :, None] * L[None, :, :]) * Gd[:, None, :] * Cj[:, 0, 0][:, None, None]
-        else:
-            M = L.shape[0]
-            Lm = np.kron(L, np.eye(m))
-            T = np.empty((w.size, M * m, M * m), dtype=complex)
-            for k in range(w.size):
-                Cb = np.kron(np.diag(g), Cj[k])
-                Gb = sla.block_diag(*[R[self.kind[i], k] for i in range(M)])
-                T[k] = Cb @ Lm @ Gb
-        return np.linalg.eigvals(T)
-
-
-def _match(la: np.ndarray, lb: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Match two spectra (assignment on distances) and say whether the match is unambiguous where
-    it matters: every branch that changes the sign of ``Im`` or lies within 0.3 rad of the negative
-    real axis moved by less than 0.3 of its distance to the nearest distinct eigenvalue."""
-    from scipy.optimize import linear_sum_assignment
-
-    D = np.abs(la[:, None] - lb[None, :])
-    _, perm = linear_sum_assignment(D)
-    lbp = lb[perm]
-    near = (la.imag * lbp.imag <= 0) | (np.abs(np.angle(-la)) < 0.3) | (np.abs(np.angle(-lbp)) < 0.3)
-    if not np.any(near):
-        return perm, True
-    idx = np.nonzero(near)[0]
-    disp = np.abs(la[idx] - lbp[idx])
-    S = np.abs(la[idx][:, None] - la[None, :])
-    dup = S <= 1e-9 * (np.abs(la[idx])[:, None] + np.abs(la)[None, :]) + 1e-300
-    S = np.where(dup, np.inf, S)
-    sep = S.min(axis=1)
-    ok = bool(np.all((disp < 0.3 * sep) | (disp <= 1e-7 * np.abs(la[idx]))))
-    return perm, ok
-
-
-def _loci_crossings(
-    T: _ReturnRatio, wlo: float, whi: float, extra: np.ndarray, r_min: float, max_depth: int = 12
-) -> tuple[list[tuple], int]:
-    """Negative-real-axis crossings of the eigenvalue loci of ``T(jw)``: sign changes of
-    ``Im lambda_j`` along matched branches on an adaptively refined logarithmic grid.
-    Returns ``(k_est, w_est, w_a, w_b, lambda_a, lambda_b)`` per crossing and the number of
-    unresolved (still ambiguous at the depth limit) intervals."""
-    w = np.unique(np.concatenate([np.geomspace(wlo, whi, 400), extra[(extra > wlo) & (extra < whi)]]))
-    lam = T(w)
-    pending = [(w[i], lam[i], w[i + 1], lam[i + 1], 0) for i in range(len(w) - 1)]
-    accepted = []
-    unresolved = 0
-    while pending:
-        amb = []
-        for wa, la, wb, lb, dep in pending:
-            perm, ok = _match(la, lb)
-            if ok or dep >= max_depth:
-                unresolved += 0 if ok else 1
-                accepted.append((wa, la, wb, lb[perm]))
-            else:
-                amb.append((wa, la, wb, lb, dep))
-        pending = []
-        if amb:
-            mids = np.array([math.sqrt(t[0] * t[2]) for t in amb])
-            lm = T(mids)
-            for (wa, la, wb, lb, dep), wm, lmid in zip(amb, mids, lm):
-                pending.append((wa, la, wm, lmid, dep + 1))
-                pending.append((wm, lmid, wb, lb, dep + 1))
-    out = []
-    for wa, la, wb, lb in accepted:
-        ia, ib = la.imag, lb.imag
-        sel = np.nonzero((ia * ib <= 0) & ~((ia == 0) & (ib == 0)))[0]
-        for j in sel:
-            t = ia[j] / (ia[j] - ib[j]) if ia[j] != ib[j] else 0.5
-            lc = la[j] + t * (lb[j] - la[j])
-            if lc.real < -r_min:
-                out.append((-1.0 / lc.real, wa + t * (wb - wa), wa, wb, la[j], lb[j]))
-    out.sort(key=lambda c: c[0])
-    return out, unresolved
-
-
-def _refine_locus(T: _ReturnRatio, c: tuple) -> tuple[float, float]:
-    """Brent refinement of ``Im lambda_j(w) = 0`` on one matched branch."""
-    from scipy.optimize import brentq
-
-    _, _, wa, wb, la, lb = c
-
-    def branch(wv: float) -> complex:
-        t = (wv - wa) / (wb - wa)
-        guess = la + t * (lb - la)
-        lv = T(np.array([wv]))[0]
-        return lv[int(np.argmin(np.abs(lv - guess)))]
-
-    fa, fb = branch(wa).imag, branch(wb).imag
-    if fa * fb > 0:
-        return c[0], c[1]
-    wc = (
-        brentq(lambda x: branch(x).imag, wa, wb, xtol=1e-15 * wb, rtol=4 * _EPS)
-        if fa * fb < 0
-        else (wa if fa == 0 else wb)
-    )
-    lc = branch(wc)
-    return -1.0 / lc.real if lc.real < 0 else c[0], float(wc)
-
-
-def _eig_near(A: np.ndarray, sigma: complex, iters: int = 6) -> tuple[complex, np.ndarray, np.ndarray, float]:
-    """Eigenvalue of A nearest ``sigma`` with right/left vectors by inverse iteration; also the
-    relative residual."""
-    n = A.shape[0]
-    rng = np.random.default_rng(0)
-    lu = sla.lu_factor(A - sigma * np.eye(n))
-    x = rng.standard_normal(n) + 1j * rng.standard_normal(n)
-    y = x.copy()
-    for _ in range(iters):
-        x = sla.lu_solve(lu, x)
-        x /= np.linalg.norm(x)
-        y = sla.lu_solve(lu, y, trans=2)
-        y /= np.linalg.norm(y)
-    lam = complex(x.conj() @ (A @ x))
-    res = float(np.linalg.norm(A @ x - lam * x) / max(np.linalg.norm(A, 1), 1e-300))
-    return lam, x, y, res
-
-
-def _newton_crossing(
-    A0: np.ndarray, E: np.ndarray, k0: float, w0: float, iters: int = 25
-) -> tuple[float, float, bool]:
-    """Polish a crossing (the pencil check): ``Re lambda(A0 + k E) = 0`` for the eigenvalue of the
-    closed loop nearest ``j w0``, Newton in k with ``d lambda/dk = y^H E x / y^H x``."""
-    k, sigma = k0, 1j * w0
-    lam, res = sigma, 1.0
-    for _ in range(iters):
-        lam, x, y, res = _eig_near(A0 + k * E, sigma)
-        dl = complex(y.conj() @ (E @ x)) / complex(y.conj() @ x)
-        if dl.real == 0:
-            return k, abs(lam.imag), False
-        knew = k - lam.real / dl.real
-        if knew <= 0:
-            knew = k / 2
-        sigma = 1j * lam.imag
-        done = abs(knew - k) <= 8 * _EPS * abs(k)
-        k = knew
-        if done:
-            break
-    lam, x, y, res = _eig_near(A0 + k * E, 1j * abs(lam.imag))
-    scale = max(abs(lam), 1.0)
-    return k, abs(float(lam.imag)), abs(lam.real) <= 1e-8 * scale and res < 1e-10
-
-
-def _freq_range(Cs: LTISystem, agents: list[LTISystem]) -> tuple[float, float, np.ndarray]:
-    mags = []
-    res = []
-    for sys_ in [Cs] + agents:
-        if sys_.n:
-            p = sys_.poles()
-            mags.extend(np.abs(p[np.abs(p) > 1e-12]).tolist())
-            res.extend(np.abs(p.imag[(np.abs(p.imag) > 1e-12)]).tolist())
-    if not mags:
-        mags = [1.0]
-    res_arr = np.unique(np.round(np.asarray(res, dtype=float), 12))
-    extra = (
-        (res_arr[:, None] * (1 + np.linspace(-0.1, 0.1, 21))[None, :]).ravel()
-        if res_arr.size
-        else np.zeros(0)
-    )
-    return min(mags) * 1e-3, max(mags) * 1e3, extra
-
-
 def _kstar_hetero(Cs: LTISystem, view: LMView, agents: list[LTISystem], g: np.ndarray, rtol: float) -> KStar:
     M = view.M
     if M > 2000:
@@ -1071,15 +862,15 @@ def _kstar_hetero(Cs: LTISystem, view: LMView, agents: list[LTISystem], g: np.nd
     except (np.linalg.LinAlgError, ValueError):  # pragma: no cover
         warnings.append("generalized eigenvalues of (A_0, -E) failed; origin crossings not checked")
     # (ii) crossings at w > 0 from the return-ratio eigenvalue loci
-    T = _ReturnRatio(Cs, L, agents, g)
+    T = ReturnRatio(Cs, L, agents, g)
     lam_scale = float(np.max(np.abs(np.linalg.eigvals(np.diag(g) @ L))))
     try:
         c_mag = float(np.max(np.abs(freqresp(Cs, [0.0, 1.0, 10.0]))))
     except ModelError:
         c_mag = float(np.max(np.abs(freqresp(Cs, [0.5, 1.0, 10.0]))))
     k_cap = 1e8 / max(lam_scale * max(c_mag, 1e-12), 1e-300)
-    wlo, whi, extra = _freq_range(Cs, agents)
-    loci, unresolved = _loci_crossings(T, wlo, whi, extra, 1.0 / k_cap)
+    wlo, whi, extra = freq_range(Cs, agents)
+    loci, unresolved = loci_crossings(T, wlo, whi, extra, 1.0 / k_cap)
     if unresolved:
         warnings.append(
             f"{unresolved} frequency intervals of the loci scan stayed ambiguous at the "
@@ -1091,8 +882,8 @@ def _kstar_hetero(Cs: LTISystem, view: LMView, agents: list[LTISystem], g: np.nd
             if c[0] > 1.05 * k_first:
                 cands.append((c[0], c[1], "loci (unpolished)"))
                 continue
-            k0, w0 = _refine_locus(T, c)
-            kc, wcc, ok = _newton_crossing(A0, E, k0, w0)
+            k0, w0 = refine_locus(T, c)
+            kc, wcc, ok = newton_crossing(A0, E, k0, w0)
             if ok and kc > 0:
                 cands.append((kc, wcc, "loci"))
             else:
@@ -1116,7 +907,7 @@ def _kstar_hetero(Cs: LTISystem, view: LMView, agents: list[LTISystem], g: np.nd
     why = ""
     if np.max(a0.real) > 1e-9 * max(1.0, float(np.linalg.norm(A0, 1))):
         why = f"open-loop mode at {complex(a0[np.argmax(a0.real)]):.4g} in the right half plane"
-    elif _stability(A0 + k_small * E)[1] == "unstable":
+    elif matrix_stability(A0 + k_small * E)[1] == "unstable":
         why = f"unstable already at k = {k_small:.3g}"
     if why:
         return KStar(
@@ -1132,7 +923,7 @@ def _kstar_hetero(Cs: LTISystem, view: LMView, agents: list[LTISystem], g: np.nd
         )
     prev = k_small
     for ks in k_top * np.geomspace(1e-4, 1 - 1e-4, 8):
-        _, status = _stability(A0 + ks * E)
+        _, status = matrix_stability(A0 + ks * E)
         if status != "stable":
             lo_k = prev
             kc = _bisect_crossing(A0, E, lo_k, ks)
@@ -1157,7 +948,7 @@ def _kstar_hetero(Cs: LTISystem, view: LMView, agents: list[LTISystem], g: np.nd
             details,
         )
     kc, wc, src = cands[0]
-    k_lo, k_hi, cert_w = _certify_bracket(A0, E, kc, rtol)
+    k_lo, k_hi, cert_w = certify_bracket(A0, E, kc, rtol)
     warnings.extend(cert_w)
     crit = sorted({float(f"{c[0]:.9g}"): c for c in cands}.values(), key=lambda c: c[0])
     edges = [0.0] + [c[0] for c in crit[:4]] + ([math.inf] if len(crit) <= 4 else [])
@@ -1168,7 +959,7 @@ def _kstar_hetero(Cs: LTISystem, view: LMView, agents: list[LTISystem], g: np.nd
     intervals = []
     for a, b in zip(edges[:-1], edges[1:]):
         rep = b / 2 if a == 0 else (a * 2 if not math.isfinite(b) else math.sqrt(a * b))
-        if _stability(A0 + rep * E)[1] == "stable":
+        if matrix_stability(A0 + rep * E)[1] == "stable":
             intervals.append((float(a), float(b)))
     details.update({"candidates": [[float(c[0]), float(c[1]), c[2]] for c in crit[:20]], "source": src})
     return KStar(
@@ -1187,38 +978,10 @@ def _kstar_hetero(Cs: LTISystem, view: LMView, agents: list[LTISystem], g: np.nd
 def _bisect_crossing(A0: np.ndarray, E: np.ndarray, lo: float, hi: float) -> float:
     for _ in range(100):
         mid = math.sqrt(lo * hi)
-        if _stability(A0 + mid * E)[1] == "stable":
+        if matrix_stability(A0 + mid * E)[1] == "stable":
             lo = mid
         else:
             hi = mid
         if hi / lo - 1 < 1e-12:
             break
     return hi
-
-
-def _certify_bracket(A0: np.ndarray, E: np.ndarray, kc: float, rtol: float) -> tuple[float, float, list[str]]:
-    """``[k_lo, k_hi]`` around ``kc``: ``A_cl(k_lo)`` certified stable, ``A_cl(k_hi)`` certified
-    unstable (eigenvalue error bounds with a factor 10), widening by 10x when needed."""
-    warnings: list[str] = []
-    rel = rtol / 2.2
-    while rel <= 0.05:
-        k_lo, k_hi = kc * (1 - rel), kc * (1 + rel)
-        w, err = _eig_bounds(A0 + k_lo * E)
-        stable = bool(np.all(w.real + 10 * err < 0))
-        unstable = False
-        if stable:
-            w2, err2 = _eig_bounds(A0 + k_hi * E)
-            unstable = bool(np.any(w2.real - 10 * err2 > 0))
-        if stable and unstable:
-            if k_hi / k_lo - 1 > rtol:
-                warnings.append(
-                    f"bracket widened to relative width {k_hi / k_lo - 1:.2e} (eigenvalue "
-                    "error bounds did not allow the requested rtol)"
-                )
-            return k_lo, k_hi, warnings
-        rel *= 10
-    warnings.append(
-        "could not certify the bracket (tangential contact or ill-conditioned eigenvalues); "
-        "the bracket is numerical only"
-    )
-    return kc * (1 - rtol), kc * (1 + rtol), warnings
