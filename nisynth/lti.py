@@ -62,7 +62,15 @@ DEFAULT_MINREAL_RTOL = 1e-9
 
 def readonly(a: Any, dtype: Any = float) -> np.ndarray:
     """A read-only copy of ``a`` (results of nisynth never alias user data and cannot be
-    modified in place); ``dtype=None`` keeps the input's type."""
+    modified in place).
+
+    Parameters
+    ----------
+    a : array_like
+        The data to copy.
+    dtype : data-type or None, default float
+        Type of the copy; ``None`` keeps the input's type.
+    """
     arr = np.array(a, dtype=dtype, copy=True)
     arr.setflags(write=False)
     return arr
@@ -160,6 +168,13 @@ class LTISystem:
         return control.ss(self.A, self.B, self.C, self.D)
 
     def with_name(self, name: str) -> LTISystem:
+        """The same system with another label.
+
+        Parameters
+        ----------
+        name : str
+            The new label used in reports.
+        """
         return LTISystem(
             self.A, self.B, self.C, self.D, self.rational, self.rational_source, name, self.rational_abcd
         )
@@ -586,6 +601,14 @@ def tf(num: Any, den: Any = None):
 
     Coefficients are stored by python-control as float64; pass rationals or sympy
     expressions straight to :func:`nisynth.certify` to keep them exact.
+
+    Parameters
+    ----------
+    num : sequence of numbers, sympy expression or model
+        Numerator coefficients, highest power first (ints, floats, Fractions); without
+        ``den``, a sympy expression in ``s`` or any other model :func:`as_system` accepts.
+    den : sequence of numbers, optional
+        Denominator coefficients, highest power first.
     """
     import control
 
@@ -604,7 +627,13 @@ def _mimo_tf(sys: LTISystem):  # pragma: no cover - MIMO sympy input to tf() is 
 
 def ss(*args: Any):
     """Build a python-control ``StateSpace`` from ``(A, B, C, D)`` or any model
-    accepted by :func:`as_system`."""
+    accepted by :func:`as_system`.
+
+    Parameters
+    ----------
+    *args : array_like or model
+        Either the four matrices ``A, B, C, D`` or a single model.
+    """
     sys = as_system(args if len(args) == 4 else args[0])
     return sys.to_control()
 
@@ -647,7 +676,24 @@ def reachable_basis(A: np.ndarray, B: np.ndarray, rtol: float, atol: float | Non
 
     A new direction is kept when its singular value exceeds ``atol`` if given, else
     ``rtol`` times the norm of the operator that produced it (``||B||`` on the first step,
-    ``||A||`` afterwards), so that the threshold follows the scale of each step."""
+    ``||A||`` afterwards), so that the threshold follows the scale of each step.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, shape (n, n).
+    B : numpy.ndarray
+        Input matrix, shape (n, m).
+    rtol : float
+        Relative threshold (per step, times ``||B||`` or ``||A||``).
+    atol : float, optional
+        Absolute threshold; overrides ``rtol`` when given.
+
+    Returns
+    -------
+    numpy.ndarray
+        Orthonormal columns spanning the reachable subspace, shape (n, r).
+    """
     n = A.shape[0]
     U = np.zeros((n, 0))
     W = B
@@ -691,6 +737,18 @@ def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
 
     (python-control's ``minreal`` for state space needs the optional slycot package;
     this routine keeps nisynth free of it.)
+
+    Parameters
+    ----------
+    system : model
+        Anything :func:`as_system` accepts.
+    tol : float, optional
+        Absolute singular-value threshold; default: the relative ``DEFAULT_MINREAL_RTOL`` per
+        staircase step.
+
+    Returns
+    -------
+    MinimalRealization
     """
     sys = as_system(system)
     if sys.n == 0:
@@ -777,7 +835,13 @@ class ExactSISO:
         return np.array(out, complex)
 
     def system(self, name: str = "") -> LTISystem:
-        """A minimal float64 realization of ``num / den`` carrying the exact coefficients."""
+        """A minimal float64 realization of ``num / den`` carrying the exact coefficients.
+
+        Parameters
+        ----------
+        name : str, default ""
+            Label of the returned :class:`LTISystem`.
+        """
         src = "exact" if self.source == "exact" else "float"
         return _siso_from_rational(list(self.num), list(self.den), src, name)
 
@@ -795,8 +859,14 @@ def _frac_poly(p) -> tuple[Fraction, ...]:
 
 def exact_matrices(system: Any) -> tuple[tuple[tuple[Fraction, ...], ...], ...]:
     """The exact ``(A, B, C, D)`` of a model as tuples of rows of :class:`fractions.Fraction`:
-    the exact entries given (:attr:`LTISystem.rational_abcd`) or the binary64 entries converted
-    exactly."""
+    the exact entries given (``LTISystem.rational_abcd``) or the binary64 entries converted
+    exactly.
+
+    Parameters
+    ----------
+    system : model
+        Anything :func:`as_system` accepts.
+    """
     sys = as_system(system)
     if sys.rational_abcd is not None:
         return sys.rational_abcd
