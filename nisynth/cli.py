@@ -263,6 +263,8 @@ def _cmd_certify(args: argparse.Namespace) -> int:
     if args.problem is not None:
         prob = _load(args)
         system, spec, label = prob.controller, prob.certify, prob.name
+        if system is None:  # a damping design for a plant: the plant is what there is to certify
+            system, label = prob.plant, f"{prob.name}: plant"
     else:
         if args.expr is not None:
             system = as_system(parse_expr(args.expr))

@@ -144,6 +144,7 @@ def _velocity(prob: Any):
 
 def kstar_stage(prob: Any) -> dict:
     """Exact k* of the problem's formation loop (simulation tables are not built)."""
+    _need_controller(prob, "kstar")
     _need_network(prob, "kstar")
     ks = _kstar(prob)
     return {
@@ -152,6 +153,20 @@ def kstar_stage(prob: Any) -> dict:
         "text": ks.explain(),
         "summary": [{"quantity": "k*", "value": ks.value, "method": ks.method}],
     }
+
+
+def _need_controller(prob: Any, stage: str) -> None:
+    """Refuse a problem without ``[controller]`` (a damping design for a plant) for a stage that
+    analyses a given controller."""
+    from .errors import ProblemError
+
+    if prob.controller is None:
+        raise ProblemError(
+            f"the {stage} stage analyses a given controller and the problem has no [controller]; "
+            "design one with `nisynth synthesize`",
+            file=_file(prob),
+            section="controller",
+        )
 
 
 def _need_network(prob: Any, stage: str) -> None:
@@ -181,6 +196,7 @@ def analyse_stage(prob: Any) -> dict:
     from .errors import ProblemError
 
     if getattr(prob, "plant", None) is not None:
+        _need_controller(prob, "analyse")
         return _plant_analyse_stage(prob)
     _need_network(prob, "analyse")
     C, net = prob.controller, prob.network
@@ -405,6 +421,7 @@ def prove_stage(prob: Any) -> dict:
     from .problem import check_assumption1
     from .proofs import prove_problem
 
+    _need_controller(prob, "prove")
     check_assumption1(prob)  # the paper's results assume it: a broken network is bad input
     proofs = prove_problem(prob)
     summary = [
@@ -480,8 +497,9 @@ def simulate_stage(prob: Any, out: Any = None) -> dict:
 # ------------------------------------------------------------------------------- driver
 def certify_problem_stage(prob: Any) -> dict:
     """Certification stage of a problem: the controller, and L_M ⊗ C through Lemma 1."""
-    res = certify_stage(prob.controller, prob.certify)
-    certs = list(res["certificates"])
+    certs: list = []
+    if prob.controller is not None:  # a damping design for a plant has no controller yet
+        certs = list(certify_stage(prob.controller, prob.certify)["certificates"])
     summary = [
         {"quantity": f"C(s) {c.property.upper()} ({c.method})", "value": c.verdict, "method": _how(c)}
         for c in certs
@@ -506,7 +524,7 @@ def certify_problem_stage(prob: Any) -> dict:
             "The plant's NI test function on a log axis "
             "(violations shaded, the certificate's witness marked)",
         )
-    if prob.controller.is_siso:
+    if prob.controller is not None and prob.controller.is_siso:
         figures["im_c"] = (
             _im_plot(prob.controller, certs),
             "Im C(jω) on a log axis: negative "
@@ -566,6 +584,10 @@ def synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> d
             file=str(prob.path),
             section="requirements",
         )
+    from .synthesis.plant import PlantRequirements
+
+    if isinstance(prob.requirements, PlantRequirements):
+        return _plant_synthesize_stage(prob, out, progress=progress)
     des = synthesize(prob.requirements, progress=progress)
     summary = [{"quantity": "synthesis status", "value": des.status, "method": des.reason}]
     if des.controller is not None:
@@ -627,6 +649,63 @@ def synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> d
         "text": des.explain(),
         "summary": summary,
         "figures": figures,
+    }
+
+
+def _plant_synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> dict:
+    """Damping design for the problem's plant (``nisynth.synthesis.plant``), with the problem's
+    ``[controller]`` (if any) analysed beside it on the same band."""
+    req = prob.requirements
+    des = req.synthesize(progress=progress)
+    band = f"|p| in [{des.band[0]:.4g}, {des.band[1]:.4g}] rad/s"
+    summary = [
+        {"quantity": "synthesis status", "value": des.status, "method": des.reason},
+        {
+            "quantity": "smallest closed-loop damping ratio in the band",
+            "value": des.min_damping,
+            "method": f"eigenvalues of the closed-loop state matrix, {band}",
+        },
+        {
+            "quantity": "lambda_max(G(0) C(0))",
+            "value": des.lambda_dc,
+            "method": f"DC loop gain, cap {des.dc_loop_gain_max:g}",
+        },
+        {"quantity": "alpha* (gain margin)", "value": des.alpha_star, "method": "feedback_stability"},
+        {
+            "quantity": f"synthesized C(s) SNI ({des.sni.method})",
+            "value": des.sni.verdict,
+            "method": _how(des.sni),
+        },
+        {
+            "quantity": "closed loop (positive feedback u = C y)",
+            "value": des.stability.verdict,
+            "method": "NI interconnection theorem, decided by nisynth.feedback_stability",
+        },
+    ]
+    json_out = des.to_dict()
+    if req.reference is not None:
+        from .synthesis.plant import closed_loop_damping
+
+        ref = closed_loop_damping(req.plant, req.reference, des.band)
+        json_out["reference"] = {"min_damping": ref}
+        summary.append(
+            {
+                "quantity": "smallest damping ratio in the band, reference [controller]",
+                "value": ref,
+                "method": f"same band, {band}",
+            }
+        )
+    fig = des.plot()
+    fig = getattr(fig, "figure", fig)
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        fig.savefig(Path(out) / f"{_slug(prob.name)}-damping.png", dpi=110, bbox_inches="tight")
+    return {
+        "result": des,
+        "json": json_out,
+        "text": des.explain(),
+        "summary": summary,
+        "figures": {"damping": (fig, "Closed-loop poles and their damping ratios in the band")},
     }
 
 

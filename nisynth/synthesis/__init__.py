@@ -1,12 +1,19 @@
 """Synthesis: certified SNI controllers from written requirements.
 
 ``synthesize(req) -> Design``: a fixed-order controller over the admissible pole/zero region
-(:mod:`.parametrize`), optimised by casadi + IPOPT with exact re-analysis and cutting planes
-(:mod:`.optimize`), certified SNI by the exact and the LMI methods and analysed (:mod:`.design`).
-Requirements come from a problem file's ``[requirements]`` table (:mod:`.requirements`).
+(``nisynth.synthesis.parametrize``), optimised by casadi + IPOPT with exact re-analysis and
+cutting planes (``nisynth.synthesis.optimize``), certified SNI by the exact and the LMI methods
+and analysed (``nisynth.synthesis.design``). Requirements come from a problem file's
+``[requirements]`` table (``nisynth.synthesis.requirements``).
+
+``synthesize_damping(G) -> DampingDesign``: a controller for the user's own NI plant (the loop
+``u = C y``, ``y = G u``) maximizing the smallest closed-loop damping ratio in a band over SNI
+PPF controllers, under a DC loop-gain cap, certified and analysed (``nisynth.synthesis.plant``);
+from a problem file, a ``[plant]`` with ``[requirements] objective = "min_damping"``.
 """
 
 from .design import Design, DiscreteController, synthesize
+from .plant import DampingDesign, PlantRequirements, closed_loop_damping, synthesize_damping
 from .requirements import (
     Requirements,
     Strictness,
@@ -28,4 +35,8 @@ __all__ = [
     "ill_posed",
     "structural_infeasibility",
     "DiscreteController",
+    "synthesize_damping",
+    "DampingDesign",
+    "PlantRequirements",
+    "closed_loop_damping",
 ]
