@@ -214,13 +214,13 @@ def unicycles() -> None:
     """100 unicycles on a ring, random start, polygon formation (the same scenarios as ever)."""
     from nisynth.network import Network
     from nisynth.sim import Scenario, formation_offsets, simulate
-    from nisynth.sim.scenario import _random_layout
+    from nisynth.sim.scenario import random_layout
 
     M = 100
     net = Network.ring(M, {0: 1.0})
     off = formation_offsets("polygon", M, 2.0)
     rng = np.random.default_rng(1)
-    p0 = _random_layout(M, np.array([-3.0, 3.0, -3.0, 3.0]), 0.25, rng)
+    p0 = random_layout(M, np.array([-3.0, 3.0, -3.0, 3.0]), 0.25, rng)
     iu = np.triu_indices(M, 1)
     for coll in ("repulsion", "cbf"):
         scn = Scenario(

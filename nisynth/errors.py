@@ -61,10 +61,23 @@ class AssumptionError(NetworkError):
 class ProblemError(NisynthError, ValueError):
     """A problem file has an unknown key or a bad value.
 
+    The message is prefixed with the location, e.g. ``"problem.toml [network] edges: ..."``.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and how to fix it.
+    file : str, optional
+        Name of the problem file, when known.
+    section : str, optional
+        Table of the file (``"network"``, ``"plant"``, ...), written ``[section]``.
+    key : str, optional
+        The offending key of that table.
+
     Attributes
     ----------
     file, section, key : str or None
-        Where the problem is, when known.
+        Where the problem is, when known (the constructor's arguments).
     """
 
     def __init__(

@@ -13,7 +13,7 @@ and returns an immutable :class:`LTISystem` ``G(s) = C (sI - A)^{-1} B + D``. Fo
 transfer-function input the rational coefficients are kept beside the realization so
 that the exact certifier can work on the polynomials the user wrote; floating-point
 coefficients are converted to rationals *exactly* (``fractions.Fraction(float)``), and
-:attr:`LTISystem.rational_source` records which of the two happened.
+``LTISystem.rational_source`` records which of the two happened.
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ class LTISystem:
     rational_abcd : tuple or None
         For state-space input with exact entries that binary64 cannot hold (e.g.
         ``Fraction(1, 3)``), the exact ``(A, B, C, D)`` as tuples of rows of
-        :class:`fractions.Fraction`; ``None`` when the float matrices are exact.
+        ``fractions.Fraction``; ``None`` when the float matrices are exact.
     """
 
     A: np.ndarray
@@ -787,7 +787,7 @@ def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
 class ExactSISO:
     """Exact transfer function and hidden part of a SISO realization (result of :func:`exact_siso`).
 
-    Polynomials are tuples of :class:`fractions.Fraction`, highest power first.
+    Polynomials are tuples of ``fractions.Fraction``, highest power first.
 
     Attributes
     ----------
@@ -823,7 +823,7 @@ class ExactSISO:
 
     def hidden_modes(self) -> np.ndarray:
         """Eigenvalues of the hidden modes, numerically (display only; the exact polynomial is
-        :attr:`hidden`)."""
+        ``hidden``)."""
         if self.n_hidden == 0:
             return np.zeros(0, complex)
         from flint import fmpq_poly
@@ -858,7 +858,7 @@ def _frac_poly(p) -> tuple[Fraction, ...]:
 
 
 def exact_matrices(system: Any) -> tuple[tuple[tuple[Fraction, ...], ...], ...]:
-    """The exact ``(A, B, C, D)`` of a model as tuples of rows of :class:`fractions.Fraction`:
+    """The exact ``(A, B, C, D)`` of a model as tuples of rows of ``fractions.Fraction``:
     the exact entries given (``LTISystem.rational_abcd``) or the binary64 entries converted
     exactly.
 

@@ -20,19 +20,25 @@
     (:func:`scipy.io.loadmat`). A discrete-time model (a non-zero sample time under ``Ts`` or ``dt``)
     is refused: the NI tests here are continuous-time; map a discrete-time model with the
     Cayley transform ``z = (1 + s)/(1 - s)`` first.
+
+``controller_from_dict``, ``parse_expr``
+    A model from a problem file's ``[controller]`` table (``num`` + ``den``, ``expr`` or ``A``,
+    ``B``, ``C``, ``D``) and the parser of an ``expr``; :mod:`nisynth.problem` (which re-exports
+    both) and :mod:`nisynth.campaigns.sweep` read such tables.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import ArgumentError, DiscreteTimeError, ModelError, ShapeError
+from .errors import ArgumentError, DiscreteTimeError, ModelError, ProblemError, ShapeError
 from .lti import LTISystem, as_system
 
-__all__ = ["modal", "load_mat"]
+__all__ = ["modal", "pinned_beam", "load_mat", "parse_expr", "controller_from_dict"]
 
 
 def _vector(x: Any, name: str) -> np.ndarray:
@@ -176,3 +182,231 @@ def load_mat(path: str | Path, names: Any = ("A", "B", "C", "D"), *, name: str =
     if D is None:
         D = np.zeros((np.atleast_2d(C).shape[0], np.atleast_2d(B).shape[1]))
     return as_system((A, B, C, D), name=name or p.stem)
+
+
+# ------------------------------------------------- model tables of a problem file
+# [controller] / [plant] tables and the controllers of [campaign] (nisynth.problem and
+# nisynth.campaigns.sweep both read them, so the parser lives here, below both)
+def check_keys(table: Any, allowed: tuple[str, ...], section: str, file: str | None) -> dict:
+    """``table`` itself after checking that it is a table (a dict) whose keys are all in ``allowed``.
+
+    Raises :class:`~nisynth.errors.ProblemError` naming ``section`` (and ``file``) otherwise.
+    """
+    if not isinstance(table, dict):
+        raise ProblemError(f"must be a table, got {type(table).__name__}", file=file, section=section)
+    bad = sorted(set(table) - set(allowed))
+    if bad:
+        raise ProblemError(
+            f"unknown key(s) {bad}; allowed: {sorted(allowed)}", file=file, section=section, key=bad[0]
+        )
+    return table
+
+
+def parse_expr(text: str):
+    """Parse a rational function of ``s`` written like ``(s^2+s+1)/((s+1)(2s+1))``.
+
+    ``^`` means power and implicit multiplication is allowed; decimals are kept exact
+    (``0.1`` becomes ``1/10``) so that the exact certifier sees the number the user wrote.
+
+    Parameters
+    ----------
+    text : str
+        The expression; ``s`` is the only symbol allowed.
+
+    Returns
+    -------
+    sympy.Expr
+        The rational function of the symbol ``s``.
+
+    Raises
+    ------
+    ModelError
+        If the text does not parse or uses another symbol.
+    """
+    import sympy as sp
+    from sympy.parsing.sympy_parser import (
+        convert_xor,
+        implicit_multiplication_application,
+        rationalize,
+        standard_transformations,
+    )
+    from sympy.parsing.sympy_parser import parse_expr as _parse
+
+    s = sp.Symbol("s")
+    tr = standard_transformations + (implicit_multiplication_application, convert_xor, rationalize)
+    try:
+        expr = _parse(str(text), local_dict={"s": s}, transformations=tr, evaluate=True)
+    except Exception as exc:  # sympy raises many types here; report one clear error
+        raise ModelError(f"cannot parse expression {text!r}: {exc}") from exc
+    extra = {str(x) for x in expr.free_symbols} - {"s"}
+    if extra:
+        raise ModelError(f"expression {text!r} uses unknown symbol(s) {sorted(extra)}; only s is allowed")
+    return expr
+
+
+def controller_from_dict(table: dict, *, file: str | None = None, section: str = "controller") -> LTISystem:
+    """Build the controller from a ``[controller]`` table (num/den, expr, or A/B/C/D).
+
+    Parameters
+    ----------
+    table : dict
+        The table: exactly one of ``num`` + ``den`` (coefficient lists, highest power first),
+        ``expr`` (see :func:`nisynth.problem.parse_expr`) or ``A``, ``B``, ``C``, ``D``; optional
+        ``name``.
+    file : str, optional
+        Name of the problem file, for the error messages.
+    section : str
+        Name of the table, for the error messages.
+
+    Returns
+    -------
+    LTISystem
+        The controller, square.
+
+    Raises
+    ------
+    ProblemError
+        For unknown keys, a missing or ambiguous form, a bad model, or a non-square system.
+    """
+    t = check_keys(table, ("num", "den", "expr", "A", "B", "C", "D", "name"), section, file)
+    name = str(t.get("name", ""))
+    forms = [
+        f
+        for f, ks in (("tf", ("num", "den")), ("expr", ("expr",)), ("ss", ("A", "B", "C", "D")))
+        if any(k in t for k in ks)
+    ]
+    if len(forms) != 1:
+        raise ProblemError(
+            "give exactly one of num+den, expr, or A+B+C+D" + (f" (found {forms})" if forms else ""),
+            file=file,
+            section=section,
+        )
+    try:
+        if forms[0] == "tf":
+            for k in ("num", "den"):
+                if k not in t:
+                    raise ProblemError("num and den must both be given", file=file, section=section, key=k)
+                _coefficients(t[k], k, section, file)
+            sys = as_system((t["num"], t["den"]), name=name)
+        elif forms[0] == "expr":
+            sys = as_system(parse_expr(t["expr"]), name=name)
+        else:
+            missing = [k for k in "ABCD" if k not in t]
+            if missing:
+                raise ProblemError(
+                    f"state-space form needs A, B, C, D; missing {missing}",
+                    file=file,
+                    section=section,
+                    key=missing[0],
+                )
+            sys = as_system((t["A"], t["B"], t["C"], t["D"]), name=name)
+    except ModelError as exc:
+        key = {"tf": "num", "expr": "expr", "ss": "A"}[forms[0]]
+        first = str(exc).split(" ", 1)[0]
+        if forms[0] == "tf" and first == "denominator":
+            key = "den"
+        elif forms[0] == "ss" and first in ("A", "B", "C", "D"):
+            key = first  # the matrix the message is about
+        raise ProblemError(str(exc), file=file, section=section, key=key) from exc
+    if not sys.is_square:
+        raise ProblemError(
+            f"the controller has {sys.m} input(s) (columns of B and D) and {sys.p} output(s) "
+            "(rows of C and D); negative-imaginary theory needs a square system (as many "
+            "inputs as outputs)",
+            file=file,
+            section=section,
+            key="D",
+        )
+    return sys
+
+
+def _coefficients(v: Any, key: str, section: str, file: str | None) -> None:
+    """Check a ``num`` / ``den`` entry: a non-empty list of finite real numbers (``den`` not all 0)."""
+
+    def bad(msg: str) -> ProblemError:
+        return ProblemError(msg, file=file, section=section, key=key)
+
+    what = "numerator" if key == "num" else "denominator"
+    if not isinstance(v, list) or not v:
+        raise bad(f"must be a non-empty list of {what} coefficients (highest power first), got {v!r}")
+    for i, c in enumerate(v):
+        if isinstance(c, bool) or not isinstance(c, (int, float)):
+            raise bad(f"{what} coefficient {i} is {c!r}; coefficients must be real numbers")
+        if not math.isfinite(c):
+            raise bad(f"{what} coefficient {i} is {c!r}; coefficients must be finite")
+    if key == "den" and not any(v):
+        raise bad(f"denominator {v!r} is identically zero; a transfer function needs a non-zero denominator")
+
+
+def pinned_beam(
+    n_modes: int = 15,
+    w_lo: float = 1.0,
+    w_hi: float = 100.0,
+    zeta_lo: float = 0.005,
+    zeta_hi: float = 0.02,
+    positions: Any = (0.2, 0.7),
+    mode_numbers: Any = None,
+) -> LTISystem:
+    """Collocated pinned-pinned beam: force actuators and position sensors at the same stations.
+
+    The modal model (built by :func:`modal`)
+
+        ``G(s) = sum_{i=1}^{n} phi_i phi_i^T / (s^2 + 2 zeta_i omega_i s + omega_i^2)``,
+        ``(phi_i)_j = sin(k_i pi x_j)``,
+
+    with station ``j`` at the fraction ``x_j`` of the beam's length and mode ``i`` the ``k_i``-th
+    bending mode of the pinned-pinned beam (mode shape ``sin(k pi x)``). The natural frequencies
+    are log-spaced, ``omega_i = w_lo (w_hi / w_lo)^((i-1)/(n-1))``, and the damping ratios are
+    linearly spaced from ``zeta_lo`` (first mode) to ``zeta_hi`` (last mode). Collocation makes G
+    NI (see :func:`modal`); with ``zeta_i > 0`` it is also stable.
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of modes ``n >= 1``.
+    w_lo, w_hi : float
+        Lowest and highest natural frequency in rad/s, ``0 < w_lo <= w_hi``.
+    zeta_lo, zeta_hi : float
+        Damping ratio of the first and of the last mode (``>= 0``).
+    positions : sequence of float
+        Stations ``x_j`` as fractions of the length (one actuator/sensor pair each, so G is
+        ``len(positions) x len(positions)``); a station at a node of a mode (``k x_j`` an
+        integer) does not see that mode.
+    mode_numbers : sequence of int, optional
+        The mode numbers ``k_i`` of the ``n`` modes (default ``1, ..., n``).
+
+    Returns
+    -------
+    LTISystem
+        States ``(q_i, dq_i/dt)`` per mode, outputs the positions at the stations.
+
+    Raises
+    ------
+    ArgumentError
+        For a bad mode count, frequency range, damping or station.
+    ShapeError
+        When ``mode_numbers`` does not give one number per mode.
+    """
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+        raise ArgumentError(f"n_modes must be a positive integer, got {n_modes!r}")
+    if not (math.isfinite(w_lo) and math.isfinite(w_hi) and 0 < w_lo <= w_hi):
+        raise ArgumentError(f"need 0 < w_lo <= w_hi (rad/s), got w_lo={w_lo!r}, w_hi={w_hi!r}")
+    if not (math.isfinite(zeta_lo) and math.isfinite(zeta_hi) and zeta_lo >= 0 and zeta_hi >= 0):
+        raise ArgumentError(f"damping ratios must be finite and >= 0, got {zeta_lo!r}, {zeta_hi!r}")
+    x = _vector(positions, "positions")
+    if np.any((x < 0) | (x > 1)):
+        raise ArgumentError(f"positions must be fractions of the length in [0, 1], got {x.tolist()}")
+    n = int(n_modes)
+    if mode_numbers is None:
+        k = np.arange(1, n + 1, dtype=float)
+    else:
+        k = _vector(mode_numbers, "mode_numbers")
+        if k.size != n:
+            raise ShapeError(f"mode_numbers has {k.size} entries for {n} modes")
+        if np.any(k < 1) or np.any(k != np.round(k)):
+            raise ArgumentError(f"mode_numbers must be positive integers, got {k.tolist()}")
+    freqs = np.geomspace(w_lo, w_hi, n) if n > 1 else np.array([float(w_lo)])
+    damping = np.linspace(zeta_lo, zeta_hi, n) if n > 1 else np.array([float(zeta_lo)])
+    shapes = np.sin(np.pi * np.outer(k, x))
+    shapes[np.abs(shapes) < 1e-15] = 0.0  # exact nodes (k x_j an integer)
+    return modal(freqs, damping, shapes, name=f"pinned beam ({n} modes, stations {x.tolist()})")

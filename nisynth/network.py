@@ -26,7 +26,7 @@ guard (:func:`lanczos_lambda_max`; probability ``>= 1 - delta``; the method stri
 Large networks are built in time and memory linear in the edges, whatever the input: edge
 lists and arrays, SciPy sparse adjacency matrices and networkx graphs are read by vectorized
 (or C-level) code, checked, and ``L_M`` is assembled once, in canonical CSR form, from the
-sorted edge arrays (:func:`_sym_csr`); malformed input falls back to the edge-by-edge readers,
+sorted edge arrays (``_sym_csr``); malformed input falls back to the edge-by-edge readers,
 whose error messages name the offending edge or agent.
 
 :func:`networked` composes a homogeneous agent (or controller) model ``G`` with a network
@@ -341,6 +341,12 @@ class EigBound:
         return self.hi - self.lo
 
     def to_dict(self) -> dict:
+        """The bracket as a JSON-ready dict (keys ``value``, ``lo``, ``hi``, ``method``, ``detail``).
+
+        Returns
+        -------
+        dict
+        """
         return {
             "value": self.value,
             "lo": self.lo,
@@ -423,9 +429,32 @@ def extreme_bound(
     gershgorin: float | None = None,
 ) -> EigBound:
     """Bracket of ``lambda_max`` (``top``) or ``lambda_min`` of a sparse symmetric positive
-    semidefinite matrix (e.g. ``L_M``); see :meth:`Network.lambda_max` for the methods and what
-    each proves. ``gershgorin``: a proven upper bound of ``lambda_max`` for the fallback
-    (default ``||A||_inf``)."""
+    semidefinite matrix (e.g. ``L_M``).
+
+    See :meth:`nisynth.Network.lambda_max` for the methods and what each proves.
+
+    Parameters
+    ----------
+    A : array_like or scipy.sparse matrix, shape (n, n)
+        Symmetric positive semidefinite matrix (converted to CSR).
+    top : bool
+        ``True`` for ``lambda_max``, ``False`` for ``lambda_min``.
+    method : {"auto", "dense", "ldl", "sparse", "lanczos"}
+        Certificate of the far side; ``"auto"`` chooses by size (``lambda_max``: dense up to
+        n = 200, LDL^T up to n = 2000, Lanczos above; ``lambda_min``: dense up to n = 1000,
+        LDL^T above). ``"lanczos"`` applies to ``lambda_max`` of matrices with n >= 16 only
+        (otherwise a factorization is used).
+    delta : float
+        Failure probability of the Lanczos gap guard (``"lanczos"`` only).
+    seed : int or None, optional
+        Seed of the guard's random start (default: fresh entropy).
+    gershgorin : float, optional
+        A proven upper bound of ``lambda_max`` for the fallback (default ``||A||_inf``).
+
+    Returns
+    -------
+    EigBound
+    """
     A = sps.csr_matrix(A, dtype=float)
     n = A.shape[0]
     if method == "auto" and top:
@@ -840,7 +869,7 @@ def lanczos_lambda_max(
 
     Steps (at most ``p = block`` Ritz vectors):
 
-    1. A plain Lanczos run from a random start (:func:`_lanczos_ritz`, stopped as soon as the
+    1. A plain Lanczos run from a random start (``_lanczos_ritz``, stopped as soon as the
        top Ritz pair has converged and the guard of step 4 is predicted to be cheap) gives up
        to ``p`` Ritz vectors;
        ``X`` (n x p) is their QR orthonormalization, ``Theta = X^T A X``, ``R = A X - X Theta``
@@ -859,9 +888,9 @@ def lanczos_lambda_max(
        ``P A P`` (``P = I - X X^T``) from ``P g``, g standard normal from ``seed`` (fresh
        entropy by default; the seed is recorded): ``P g`` is uniformly distributed on the
        sphere of ``X^⊥`` and the compression is PSD, so the Kuczynski-Wozniakowski bound
-       (:func:`_kw_eps`) gives ``beta <= xi / (1 - eps)`` except with probability ``delta``
+       (``_kw_eps``) gives ``beta <= xi / (1 - eps)`` except with probability ``delta``
        (split by a union bound over the two attempts and the looks at the Ritz value, one
-       at steps fixed in advance by :func:`_guard_looks`). The probability is over the start
+       at steps fixed in advance by ``_guard_looks``). The probability is over the start
        vector, for a matrix not chosen with
        knowledge of the seed, and is the exact-arithmetic one: the recurrence runs in floating
        point without full re-orthogonalization, which only duplicates converged Ritz values
@@ -883,10 +912,38 @@ def lanczos_lambda_max(
     beta_hat]])`` over all looks, still an upper bound with probability ``>= 1 - delta``
     (loose: about ``beta_hat``); ``info["attempts"]`` has the diagnostics of each attempt.
 
+    Parameters
+    ----------
+    A : scipy.sparse matrix, shape (n, n)
+        Symmetric positive semidefinite matrix in CSR form (e.g. ``L_M``).
+    delta : float
+        Failure probability of the gap guard, in ``(0, 1)``.
+    seed : int or None, optional
+        Seed of the random start vectors (``numpy.random.SeedSequence``; default: fresh
+        entropy, recorded in the diagnostics and the detail string).
+    block : int
+        Largest number ``p`` of Ritz vectors in the block (clipped to ``[1, n - 2]``).
+    eigsh_tol : float
+        Relative residual tolerance at which a Ritz pair counts as converged (step 1, and
+        the retry of step 5).
+    kmax : int
+        Largest number of steps of each gap-guard run.
+    target_rtol : float
+        The guard stops once ``hi`` is within ``target_rtol * lambda`` of the block's
+        ``theta`` (or within its rounding bound).
+
     Returns
     -------
-    (EigBound or None, dict)
-        The bracket (``method="rayleigh+lanczos-gap"``) and diagnostics.
+    bound : EigBound or None
+        The bracket (``method="rayleigh+lanczos-gap"``), or ``None`` when no gap could be shown.
+    info : dict
+        Diagnostics (``theta``, ``r``, ``beta_hat``, ``steps``, ``eps``, ``block``, ``seed_entropy``,
+        ``rayleigh``, ``rounding``, ``hi_any``, ``attempts``...).
+
+    Raises
+    ------
+    ArgumentError
+        If ``delta`` is not in ``(0, 1)``.
     """
     n = A.shape[0]
     if not (0 < delta < 1):
@@ -1036,13 +1093,28 @@ class Network:
 
     Agents are addressed in two ways. *Indices* ``0..M-1`` are rows/columns of ``L``,
     ``P``, ``L_M`` and are used by :attr:`edges`, :attr:`pinned`, :attr:`pinning`,
-    :attr:`degree`. *Labels* (:attr:`labels`) are the agents' identities; they survive
+    :attr:`degree`. *Labels* (``labels``) are the agents' identities; they survive
     :meth:`without` and are used in messages, :meth:`without`, :meth:`cut_vertices` and
     :meth:`critical_agents`. A freshly built network has ``labels == (0, ..., M-1)``.
 
     Constructors: :meth:`from_edges`, :meth:`from_adjacency`, :meth:`from_networkx`,
     :meth:`ring`, :meth:`path`, :meth:`complete`, :meth:`star`, and
-    :func:`network_from_dict` for a problem file's ``[network]`` table.
+    :func:`nisynth.network.network_from_dict` for a problem file's ``[network]`` table. The
+    dataclass constructor itself takes the internal, already validated edge and pinning arrays
+    and is not meant to be called directly.
+
+    Attributes
+    ----------
+    M : int
+        Number of agents (``>= 1``).
+    labels : tuple of int
+        The agents' identities, one per index, distinct.
+    name : str
+        Optional name, used in ``repr`` and reports (``""`` for none).
+    directed : bool
+        True for a directed network (built by :meth:`from_adjacency` with
+        ``directed_ok=True``), which violates Assumption 1; such a network serves as a
+        counterexample only.
     """
 
     M: int
@@ -1282,6 +1354,31 @@ class Network:
         builds a *directed* network (``a_ij > 0``: agent i listens to agent j,
         ``L = diag(A 1) - A``), useful for counterexamples; :meth:`check` then reports the
         violation of Assumption 1.
+
+        Parameters
+        ----------
+        A : array_like or scipy.sparse matrix, shape (M, M)
+            Weighted adjacency matrix; ``a_ij`` is the weight of the edge between agents
+            ``i`` and ``j`` (zero: no edge).
+        pinning : dict {agent: gain} or sequence of M gains
+            Pinning gains ``p_i >= 0`` by agent index.
+        labels : sequence of M distinct ints, optional
+            Agent identities (default ``0..M-1``).
+        name : str
+            Name of the network.
+        directed_ok : bool
+            Accept an asymmetric ``A`` and build a directed network instead of raising.
+
+        Returns
+        -------
+        Network
+
+        Raises
+        ------
+        NetworkError
+            For a non-square, non-real, non-finite or negative ``A``, a non-zero diagonal
+            (self-loop), an asymmetric ``A`` without ``directed_ok``, or bad pinning gains
+            or labels.
         """
         if sps.issparse(A) and A.ndim == 2 and np.isrealobj(A.data if hasattr(A, "data") else 0):
             try:
@@ -1357,6 +1454,30 @@ class Network:
         Nodes are taken in ``G.nodes`` order; if they are all integers they become the
         labels. ``pinning`` is a dict keyed by node, or a sequence in node order. Missing
         edge weights default to 1. Multigraphs are refused (sum parallel edges first).
+
+        Parameters
+        ----------
+        G : networkx.Graph or networkx.DiGraph
+            The communication graph; a ``DiGraph`` needs ``directed_ok=True``.
+        pinning : dict {node: gain} or sequence of gains in node order
+            Pinning gains ``p_i >= 0``.
+        weight : str
+            Name of the edge attribute that holds the weight (an edge without it weighs 1).
+        name : str
+            Name of the network (default: ``G.name``).
+        directed_ok : bool
+            For a ``DiGraph``: build a directed network (a counterexample to Assumption 1)
+            instead of raising when the adjacency is asymmetric.
+
+        Returns
+        -------
+        Network
+
+        Raises
+        ------
+        NetworkError
+            For a multigraph, a pinning key that is not a node, or the errors of
+            :meth:`from_adjacency`.
         """
         import networkx as nx
 
@@ -1393,7 +1514,23 @@ class Network:
     # shapes --------------------------------------------------------------------
     @classmethod
     def ring(cls, M: int, pinning: Any, *, weight: float = 1.0, name: str = "") -> Network:
-        """Cycle ``0 - 1 - ... - (M-1) - 0`` with equal weights (M >= 3)."""
+        """Cycle ``0 - 1 - ... - (M-1) - 0`` with equal weights (M >= 3).
+
+        Parameters
+        ----------
+        M : int
+            Number of agents (``>= 3``).
+        pinning : dict {agent: gain} or sequence of M gains
+            Pinning gains ``p_i >= 0`` by agent index.
+        weight : float
+            Weight of every edge.
+        name : str
+            Name of the network (default ``"ringM"``, e.g. ``"ring5"``).
+
+        Returns
+        -------
+        Network
+        """
         M = cls._check_M(M)
         if M < 3:
             raise NetworkError(f"a ring needs M >= 3 agents, got M = {M} (use path for M = 2)")
@@ -1403,13 +1540,45 @@ class Network:
 
     @classmethod
     def path(cls, M: int, pinning: Any, *, weight: float = 1.0, name: str = "") -> Network:
-        """Path ``0 - 1 - ... - (M-1)`` with equal weights."""
+        """Path ``0 - 1 - ... - (M-1)`` with equal weights.
+
+        Parameters
+        ----------
+        M : int
+            Number of agents.
+        pinning : dict {agent: gain} or sequence of M gains
+            Pinning gains ``p_i >= 0`` by agent index.
+        weight : float
+            Weight of every edge.
+        name : str
+            Name of the network (default ``"pathM"``, e.g. ``"path5"``).
+
+        Returns
+        -------
+        Network
+        """
         M = cls._check_M(M)
         return cls.from_edges(M, [(i, i + 1, weight) for i in range(M - 1)], pinning, name=name or f"path{M}")
 
     @classmethod
     def complete(cls, M: int, pinning: Any, *, weight: float = 1.0, name: str = "") -> Network:
-        """Complete graph on M agents with equal weights."""
+        """Complete graph on M agents with equal weights.
+
+        Parameters
+        ----------
+        M : int
+            Number of agents.
+        pinning : dict {agent: gain} or sequence of M gains
+            Pinning gains ``p_i >= 0`` by agent index.
+        weight : float
+            Weight of every edge.
+        name : str
+            Name of the network (default ``"completeM"``, e.g. ``"complete5"``).
+
+        Returns
+        -------
+        Network
+        """
         M = cls._check_M(M)
         return cls.from_edges(
             M,
@@ -1420,7 +1589,23 @@ class Network:
 
     @classmethod
     def star(cls, M: int, pinning: Any, *, weight: float = 1.0, name: str = "") -> Network:
-        """Star with hub 0 joined to agents ``1..M-1``."""
+        """Star with hub 0 joined to agents ``1..M-1``, with equal weights.
+
+        Parameters
+        ----------
+        M : int
+            Number of agents.
+        pinning : dict {agent: gain} or sequence of M gains
+            Pinning gains ``p_i >= 0`` by agent index.
+        weight : float
+            Weight of every edge.
+        name : str
+            Name of the network (default ``"starM"``, e.g. ``"star5"``).
+
+        Returns
+        -------
+        Network
+        """
         M = cls._check_M(M)
         return cls.from_edges(M, [(0, i, weight) for i in range(1, M)], pinning, name=name or f"star{M}")
 
@@ -1486,7 +1671,7 @@ class Network:
     @property
     def LM_sparse(self) -> sps.csr_matrix:
         """``L_M = L + P`` (CSR, read-only; canonical: sorted indices, no repeats, no explicit
-        zeros), assembled once from the edge arrays in linear time (:func:`_sym_csr`)."""
+        zeros), assembled once from the edge arrays in linear time (``_sym_csr``)."""
         return self._cached("LM", lambda: self._laplacian(self.degree + self._p))
 
     def _dense(self, key: str) -> np.ndarray:
@@ -1642,7 +1827,23 @@ class Network:
         return not self._cached("violations", self.violations)
 
     def index_of(self, label: int) -> int:
-        """Index of the agent with this label."""
+        """Index of the agent with this label.
+
+        Parameters
+        ----------
+        label : int
+            The agent's label (identity).
+
+        Returns
+        -------
+        int
+            Its row/column in ``L``, ``P`` and ``L_M``.
+
+        Raises
+        ------
+        NetworkError
+            If no agent has this label.
+        """
         try:
             return self.labels.index(int(label))
         except ValueError:
@@ -1654,6 +1855,21 @@ class Network:
 
         The labels of the remaining agents are kept, and the result remembers the original
         network so that :meth:`repair` can use hop distances in it.
+
+        Parameters
+        ----------
+        agents : int or iterable of int
+            Label(s) of the agents to remove.
+
+        Returns
+        -------
+        Network
+            The reduced network (Assumption 1 may no longer hold; see :meth:`repair`).
+
+        Raises
+        ------
+        NetworkError
+            If a label is unknown or no agent would remain.
         """
         drop = {agents} if isinstance(agents, (Integral, np.integer)) else set(agents)
         gone = {self.index_of(a) for a in drop}
@@ -1695,6 +1911,19 @@ class Network:
 
         Directed networks cannot be repaired (NetworkError). Each action is logged as a
         sentence naming labels and gains.
+
+        Parameters
+        ----------
+        strategy : {"pin", "connect"}
+            Re-pin one agent per unpinned component, or join each unpinned component to a
+            pinned one by an edge.
+
+        Returns
+        -------
+        network : Network
+            The repaired network (``self`` if Assumption 1 already holds).
+        actions : list of str
+            One sentence per change made (empty if none was needed).
         """
         if strategy not in ("pin", "connect"):
             raise ArgumentError(f"repair strategy must be 'pin' or 'connect', got {strategy!r}")
@@ -1879,19 +2108,18 @@ class Network:
         Lower side (every method): the Rayleigh quotient of a computed eigenvector minus its
         rounding bound — every Rayleigh quotient is ``<= lambda_max`` — proven.
 
-        Upper side, by ``method`` (the returned :attr:`EigBound.method` names what was used;
+        Upper side, by ``method`` (the returned :class:`EigBound`'s ``method`` names what was used;
         every upper side is deterministic except the two Lanczos ones, which hold with
         probability ``>= 1 - delta``):
 
-        ``"dense"`` -> ``"rayleigh+cholesky"``; ``"ldl"`` (alias ``"sparse"``) ->
-        ``"rayleigh+ldl"``
+        ``"dense"`` -> ``"rayleigh+cholesky"``; ``"ldl"`` (alias ``"sparse"``) -> ``"rayleigh+ldl"``
             A floating-point Cholesky (dense) or symmetric LDL^T (SuperLU) of
             ``sigma I - L_M`` with ``sigma`` slightly above the estimate, with a rounding-error
-            bound ``err`` (:func:`_psd_lower_bound`), proves ``lambda_max <= sigma + err``
+            bound ``err`` (``_psd_lower_bound``), proves ``lambda_max <= sigma + err``
             (deterministic). The sparse factorization's fill-in can make it slow and large
             for big, well-connected graphs.
         ``"lanczos"`` -> ``"rayleigh+lanczos-gap"``
-            :func:`lanczos_lambda_max`: a block bound ``lambda_max <= theta + r^2 /
+            :func:`nisynth.network.lanczos_lambda_max`: a block bound ``lambda_max <= theta + r^2 /
             (theta - beta)`` from the residual of a Ritz block of at most 2 vectors
             (deterministic given ``beta``), with ``beta`` (the top of the spectrum on the
             complement of the block) bounded by a randomized Lanczos gap guard that holds
@@ -1917,6 +2145,11 @@ class Network:
             Failure probability of the Lanczos gap guard (``"lanczos"`` only).
         seed : int, optional
             Seed of the guard's random start (default: fresh entropy, recorded in ``detail``).
+
+        Returns
+        -------
+        EigBound
+            The bracket (cached per ``method``, ``delta`` and ``seed``).
         """
         if method not in _LMAX_METHODS:
             raise ArgumentError(f"method must be one of {', '.join(_LMAX_METHODS)}, got {method!r}")
@@ -1929,8 +2162,18 @@ class Network:
 
         Upper side: a Rayleigh quotient. Lower side: a Cholesky / LDL^T of
         ``L_M - sigma I`` with ``sigma`` slightly below the estimate proves
-        ``lambda_min >= sigma - err``. ``lo > 0`` proves ``L_M > 0``. ``method`` is
-        ``"auto"``, ``"dense"`` or ``"ldl"`` / ``"sparse"``.
+        ``lambda_min >= sigma - err``. ``lo > 0`` proves ``L_M > 0``.
+
+        Parameters
+        ----------
+        method : {"auto", "dense", "ldl", "sparse"}
+            ``"dense"``: dense Cholesky; ``"ldl"`` (alias ``"sparse"``): sparse LDL^T;
+            ``"auto"``: dense up to M = 1000, LDL^T above.
+
+        Returns
+        -------
+        EigBound
+            The bracket (cached per method).
         """
         if method not in ("auto", "dense", "sparse", "ldl"):
             raise ArgumentError(f"method must be 'auto', 'dense', 'ldl' or 'sparse', got {method!r}")
@@ -1972,6 +2215,12 @@ class Network:
         return d
 
     def explain(self) -> str:
+        """Human-readable summary: the ``repr`` line, then one line per violation of Assumption 1.
+
+        Returns
+        -------
+        str
+        """
         lines = [repr(self)]
         for v in self.violations():
             lines.append(f"  - {v}")
@@ -2017,13 +2266,24 @@ _SHAPES = ("ring", "path", "complete", "star")
 
 
 def network_from_dict(d: Mapping[str, Any], *, file: str | None = None) -> Network:
-    """Build a :class:`Network` from a problem file's ``[network]`` table.
+    """Build a :class:`~nisynth.Network` from a problem file's ``[network]`` table.
 
     Keys: ``agents`` (int, required), ``edges`` (list of ``[i, j]`` or ``[i, j, w]``) or
     ``shape`` (``"ring"``, ``"path"``, ``"complete"``, ``"star"``, with optional ``weight``),
     ``pinning`` (table ``{"0" = 1.0}`` or list of ``[agent, gain]``), optional ``name``,
     ``labels`` (list of ints), ``directed`` (bool, counterexamples only). Each edge is listed
     once (``[i, j]`` and ``[j, i]`` are the same undirected edge; a repeat is refused).
+
+    Parameters
+    ----------
+    d : mapping
+        The ``[network]`` table (keys above).
+    file : str, optional
+        Name of the problem file, for the error messages.
+
+    Returns
+    -------
+    Network
 
     Raises
     ------
@@ -2141,14 +2401,16 @@ def network_from_dict(d: Mapping[str, Any], *, file: str | None = None) -> Netwo
 class NetworkedSystem:
     """The homogeneous networked system ``L_M (x) G(s)`` (paper, Lemma 1).
 
+    :func:`nisynth.certify` recognises this object and certifies it through Lemma 1
+    (module ``nisynth.certify.networked``); :meth:`system` builds the dense realization.
+    Build it with :func:`nisynth.networked`.
+
     Attributes
     ----------
     G : LTISystem
         The agent (or controller) model, square m x m.
     net : Network
-
-    :func:`nisynth.certify` recognises this object and certifies it through Lemma 1
-    (:mod:`nisynth.certify.networked`); :meth:`system` builds the dense realization.
+        The communication network, whose ``L_M`` multiplies ``G``.
     """
 
     G: LTISystem
@@ -2172,6 +2434,16 @@ class NetworkedSystem:
         controllability of the block-diagonal pair is that of (A, B), and
         ``L_M (x) C = (L_M (x) I)(I (x) C)`` with ``L_M (x) I`` invertible keeps observability.
         For singular ``L_M`` the realization has unobservable copies of G's modes.
+
+        Parameters
+        ----------
+        max_states : int
+            Refuse (NetworkError) to build a realization with more than this many states
+            (``M n_G``).
+
+        Returns
+        -------
+        LTISystem
         """
         if self.n > max_states:
             raise NetworkError(
@@ -2188,17 +2460,24 @@ class NetworkedSystem:
         """``L_M (x) G(s)`` at one point (dense)."""
         return np.kron(self.net.LM, self.G(complex(s)))
 
-    def _certify(self, prop: str, method: str = "auto", structured: bool = True, **options: Any):
-        from .certify.networked import certify_networked
-
-        return certify_networked(self, prop, method=method, structured=structured, **options)
-
     def __repr__(self) -> str:
         return f"<NetworkedSystem: L_M (x) G, M={self.M} agents, G {self.G.p}x{self.G.m} of order {self.G.n}>"
 
 
 def networked(G: Any, net: Network) -> NetworkedSystem:
-    """Compose a homogeneous square model ``G`` with a :class:`Network` into ``L_M (x) G``."""
+    """Compose a homogeneous square model ``G`` with a :class:`~nisynth.Network` into ``L_M (x) G``.
+
+    Parameters
+    ----------
+    G : LTISystem or anything :func:`nisynth.as_system` accepts
+        The agent (or controller) model, square.
+    net : Network
+        The communication network.
+
+    Returns
+    -------
+    NetworkedSystem
+    """
     if not isinstance(net, Network):
         raise ArgumentError(f"networked() needs a Network as second argument, got {type(net).__name__}")
     return NetworkedSystem(as_system(G, square=True), net)

@@ -1,6 +1,8 @@
 """Problem files: one TOML document describing a controller, a network, and what to do with them.
 
-A problem file has one table per concern; every table is optional except ``[controller]``::
+A problem file has one table per concern; every table is optional except ``[controller]``, which a
+damping design for a plant (``[plant]`` with ``[requirements] objective = "min_damping"``) may
+omit::
 
     [problem]      name, description
     [controller]   num + den | expr | A, B, C, D ; name
@@ -12,7 +14,9 @@ A problem file has one table per concern; every table is optional except ``[cont
     [analysis]     k | k_fraction, velocity, allow_unstable
     [uncertainty]  family and parameter box  (parsed by nisynth.analysis.uncertainty)
     [formation] [reference] [agents] [[events]] [simulation]   (parsed by nisynth.sim)
-    [requirements] what a synthesized controller must meet  (parsed by nisynth.synthesis)
+    [requirements] what a synthesized controller must meet  (parsed by nisynth.synthesis; for a
+                   [plant]: objective = "min_damping", family, order, dc_loop_gain_max, band,
+                   n_starts, seed -- nisynth.synthesis.plant)
     [campaign]     scenario sweeps: grid / seeded random  (parsed by nisynth.campaigns)
 
 Unknown tables and keys, and bad values, raise :class:`nisynth.errors.ProblemError` naming the
@@ -38,8 +42,10 @@ from numbers import Integral
 from pathlib import Path
 from typing import Any
 
-from .errors import ArgumentError, AssumptionError, ModelError, NetworkError, NisynthError, ProblemError
-from .lti import LTISystem, as_system
+from .errors import ArgumentError, AssumptionError, NetworkError, NisynthError, ProblemError
+from .lti import LTISystem
+from .models import check_keys as _keys
+from .models import controller_from_dict, parse_expr
 
 __all__ = [
     "Problem",
@@ -106,24 +112,38 @@ class AnalysisSpec:
 class Problem:
     """A loaded problem file (immutable).
 
+    Build it with :func:`nisynth.load_problem` or :func:`nisynth.problem.parse_problem`; the
+    constructor takes the already parsed parts.
+
     Attributes
     ----------
     name, description : str
+        From ``[problem]`` (the name defaults to the file's stem).
     path : pathlib.Path or None
-    controller : LTISystem
-        The distributed controller C(s).
+        The problem file, if the problem was read from one.
+    controller : LTISystem or None
+        The controller C(s) of ``[controller]``; ``None`` only for a damping design for a plant
+        (``[plant]`` with ``[requirements] objective = "min_damping"``), which designs it.
     certify : CertifySpec
+        What ``[certify]`` asks for: the properties and the methods.
     network : nisynth.network.Network or None
+        The communication network of ``[network]``.
     analysis : AnalysisSpec
+        The ``[analysis]`` settings (operating gain, velocity, ``allow_unstable``).
     uncertainty : object or None
         An uncertainty family (``nisynth.analysis.uncertainty``).
+    scenario_factory : callable or None
+        Builds the simulation scenario (no arguments); ``None`` without simulation tables.
+        :attr:`scenario` calls it once and caches the result.
     scenario : object or None
         The simulation scenario (``nisynth.sim.Scenario``) when simulation tables exist; built
         on first access (the tables are validated when the file is loaded).
     has_scenario : bool
         Whether the problem has simulation tables (without building the scenario).
     requirements : object or None
-        Synthesis requirements (``nisynth.synthesis.Requirements``) from ``[requirements]``.
+        Synthesis requirements from ``[requirements]``: ``nisynth.synthesis.Requirements`` (a
+        formation controller) or ``nisynth.synthesis.PlantRequirements`` (a damping design for
+        the plant).
     raw : dict
         The parsed TOML document.
     campaign : nisynth.campaigns.Sweep or None
@@ -136,7 +156,7 @@ class Problem:
     name: str
     description: str
     path: Path | None
-    controller: LTISystem
+    controller: LTISystem | None
     certify: CertifySpec = field(default_factory=CertifySpec)
     network: Any = None
     analysis: AnalysisSpec = field(default_factory=AnalysisSpec)
@@ -168,7 +188,7 @@ class Problem:
         st = ["certify"]
         if self.network is not None:
             st += ["analyse", "prove"]
-        elif self.plant is not None:
+        elif self.plant is not None and self.controller is not None:
             st.append("analyse")
         if getattr(self, "requirements", None) is not None:
             st.append("synthesize")
@@ -178,17 +198,6 @@ class Problem:
 
 
 # --------------------------------------------------------------------- helpers
-def _keys(table: Any, allowed: tuple[str, ...], section: str, file: str | None) -> dict:
-    if not isinstance(table, dict):
-        raise ProblemError(f"must be a table, got {type(table).__name__}", file=file, section=section)
-    bad = sorted(set(table) - set(allowed))
-    if bad:
-        raise ProblemError(
-            f"unknown key(s) {bad}; allowed: {sorted(allowed)}", file=file, section=section, key=bad[0]
-        )
-    return table
-
-
 def _number(v: Any, section: str, key: str, file: str | None, *, positive: bool = False) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ProblemError(f"must be a number, got {v!r}", file=file, section=section, key=key)
@@ -200,92 +209,32 @@ def _number(v: Any, section: str, key: str, file: str | None, *, positive: bool 
     return x
 
 
-def parse_expr(text: str):
-    """Parse a rational function of ``s`` written like ``(s^2+s+1)/((s+1)(2s+1))``.
-
-    ``^`` means power and implicit multiplication is allowed; decimals are kept exact
-    (``0.1`` becomes ``1/10``) so that the exact certifier sees the number the user wrote.
-    """
-    import sympy as sp
-    from sympy.parsing.sympy_parser import (
-        convert_xor,
-        implicit_multiplication_application,
-        rationalize,
-        standard_transformations,
-    )
-    from sympy.parsing.sympy_parser import parse_expr as _parse
-
-    s = sp.Symbol("s")
-    tr = standard_transformations + (implicit_multiplication_application, convert_xor, rationalize)
-    try:
-        expr = _parse(str(text), local_dict={"s": s}, transformations=tr, evaluate=True)
-    except Exception as exc:  # sympy raises many types here; report one clear error
-        raise ModelError(f"cannot parse expression {text!r}: {exc}") from exc
-    extra = {str(x) for x in expr.free_symbols} - {"s"}
-    if extra:
-        raise ModelError(f"expression {text!r} uses unknown symbol(s) {sorted(extra)}; only s is allowed")
-    return expr
-
-
-def controller_from_dict(table: dict, *, file: str | None = None, section: str = "controller") -> LTISystem:
-    """Build the controller from a ``[controller]`` table (num/den, expr, or A/B/C/D)."""
-    t = _keys(table, ("num", "den", "expr", "A", "B", "C", "D", "name"), section, file)
-    name = str(t.get("name", ""))
-    forms = [
-        f
-        for f, ks in (("tf", ("num", "den")), ("expr", ("expr",)), ("ss", ("A", "B", "C", "D")))
-        if any(k in t for k in ks)
-    ]
-    if len(forms) != 1:
-        raise ProblemError(
-            "give exactly one of num+den, expr, or A+B+C+D" + (f" (found {forms})" if forms else ""),
-            file=file,
-            section=section,
-        )
-    try:
-        if forms[0] == "tf":
-            for k in ("num", "den"):
-                if k not in t:
-                    raise ProblemError("num and den must both be given", file=file, section=section, key=k)
-                _coefficients(t[k], k, section, file)
-            sys = as_system((t["num"], t["den"]), name=name)
-        elif forms[0] == "expr":
-            sys = as_system(parse_expr(t["expr"]), name=name)
-        else:
-            missing = [k for k in "ABCD" if k not in t]
-            if missing:
-                raise ProblemError(
-                    f"state-space form needs A, B, C, D; missing {missing}",
-                    file=file,
-                    section=section,
-                    key=missing[0],
-                )
-            sys = as_system((t["A"], t["B"], t["C"], t["D"]), name=name)
-    except ModelError as exc:
-        key = {"tf": "num", "expr": "expr", "ss": "A"}[forms[0]]
-        first = str(exc).split(" ", 1)[0]
-        if forms[0] == "tf" and first == "denominator":
-            key = "den"
-        elif forms[0] == "ss" and first in ("A", "B", "C", "D"):
-            key = first  # the matrix the message is about
-        raise ProblemError(str(exc), file=file, section=section, key=key) from exc
-    if not sys.is_square:
-        raise ProblemError(
-            f"the controller has {sys.m} input(s) (columns of B and D) and {sys.p} output(s) "
-            "(rows of C and D); negative-imaginary theory needs a square system (as many "
-            "inputs as outputs)",
-            file=file,
-            section=section,
-            key="D",
-        )
-    return sys
-
-
 def plant_from_dict(table: dict, *, file: str | None = None, section: str = "plant") -> LTISystem:
     """Build the plant from a ``[plant]`` table: the forms of ``[controller]``, or
     ``modal = {freqs, damping, input_shapes, output_shapes, feedthrough}`` (:func:`nisynth.modal`), or
     ``mat = "file.mat"`` with optional ``names = ["A", "B", "C", "D"]`` (:func:`nisynth.load_mat`,
-    a relative path is taken relative to the problem file)."""
+    a relative path is taken relative to the problem file).
+
+    Parameters
+    ----------
+    table : dict
+        The table (keys above; optional ``name``).
+    file : str, optional
+        Name of the problem file, for the error messages and to resolve a relative ``mat``
+        path.
+    section : str
+        Name of the table, for the error messages.
+
+    Returns
+    -------
+    LTISystem
+        The plant, square.
+
+    Raises
+    ------
+    ProblemError
+        For unknown keys, bad values, a model that cannot be built, or a non-square plant.
+    """
     if not isinstance(table, dict):
         raise ProblemError(f"must be a table, got {type(table).__name__}", file=file, section=section)
     if "modal" not in table and "mat" not in table:
@@ -350,24 +299,6 @@ def plant_from_dict(table: dict, *, file: str | None = None, section: str = "pla
     return sys
 
 
-def _coefficients(v: Any, key: str, section: str, file: str | None) -> None:
-    """Check a ``num`` / ``den`` entry: a non-empty list of finite real numbers (``den`` not all 0)."""
-
-    def bad(msg: str) -> ProblemError:
-        return ProblemError(msg, file=file, section=section, key=key)
-
-    what = "numerator" if key == "num" else "denominator"
-    if not isinstance(v, list) or not v:
-        raise bad(f"must be a non-empty list of {what} coefficients (highest power first), got {v!r}")
-    for i, c in enumerate(v):
-        if isinstance(c, bool) or not isinstance(c, (int, float)):
-            raise bad(f"{what} coefficient {i} is {c!r}; coefficients must be real numbers")
-        if not math.isfinite(c):
-            raise bad(f"{what} coefficient {i} is {c!r}; coefficients must be finite")
-    if key == "den" and not any(v):
-        raise bad(f"denominator {v!r} is identically zero; a transfer function needs a non-zero denominator")
-
-
 def _certify_spec(table: dict, file: str | None) -> CertifySpec:
     t = _keys(table, ("properties", "methods", "method"), "certify", file)
     props = t.get("properties", ["ni", "sni"])
@@ -426,7 +357,23 @@ def _analysis_spec(table: dict, file: str | None) -> AnalysisSpec:
 # ----------------------------------------------------------------------- memory
 def memory_limit(value: Any = None) -> float:
     """The memory limit in bytes: ``value`` if given, else ``NISYNTH_MEMORY_LIMIT``, else
-    :data:`MEMORY_LIMIT`. Strings may carry a unit: ``"500M"``, ``"8G"``, ``"1.5GB"``."""
+    :data:`nisynth.problem.MEMORY_LIMIT`.
+
+    Parameters
+    ----------
+    value : int, float or str, optional
+        A size in bytes; a string may carry a binary unit: ``"500M"``, ``"8G"``, ``"1.5GB"``.
+
+    Returns
+    -------
+    float
+        The limit in bytes.
+
+    Raises
+    ------
+    ArgumentError
+        If the value (or the environment variable) is not a positive size.
+    """
     src = "memory limit"
     if value is None:
         value = os.environ.get("NISYNTH_MEMORY_LIMIT")
@@ -457,9 +404,23 @@ def _fmt_bytes(x: float) -> str:
 
 
 def estimate_memory(agents: int, edges: int) -> float:
-    """Estimated peak memory (bytes) of an analysis (k*, margins) of ``agents`` agents and
-    ``edges`` edges: :data:`MEMORY_BASE` + :data:`MEMORY_PER_AGENT` per agent +
-    :data:`MEMORY_PER_EDGE` per edge (measured)."""
+    """Estimated peak memory (bytes) of an analysis (k*, margins) of a network.
+
+    The estimate is ``MEMORY_BASE + MEMORY_PER_AGENT * agents + MEMORY_PER_EDGE * edges``
+    (about 160 MB + 0.9 kB per agent + 0.3 kB per edge, measured).
+
+    Parameters
+    ----------
+    agents : int
+        Number of agents.
+    edges : int
+        Number of edges.
+
+    Returns
+    -------
+    float
+        Bytes.
+    """
     return MEMORY_BASE + MEMORY_PER_AGENT * agents + MEMORY_PER_EDGE * edges
 
 
@@ -493,9 +454,21 @@ def _check_memory(table: Any, file: str | None, limit: Any) -> None:
 
 
 def check_assumption1(prob: Problem) -> None:
-    """Raise :class:`ProblemError` naming the file, ``[network]`` and the key to change when the
-    problem's network breaks Assumption 1 (``L_M = L + P > 0``: undirected, every connected
-    component has a pinned agent)."""
+    """Raise :class:`~nisynth.errors.ProblemError` when the problem's network breaks Assumption 1.
+
+    Assumption 1 is ``L_M = L + P > 0``: undirected, every connected component has a pinned
+    agent. The error names the file, ``[network]`` and the key to change.
+
+    Parameters
+    ----------
+    prob : Problem
+        The problem; one without a network passes.
+
+    Raises
+    ------
+    ProblemError
+        If the network violates Assumption 1.
+    """
     net = getattr(prob, "network", None)
     if net is None or not hasattr(net, "check"):
         return
@@ -523,8 +496,24 @@ def check_assumption1(prob: Problem) -> None:
 def parse_problem(doc: dict, *, path: str | Path | None = None, memory_limit: Any = None) -> Problem:
     """Build a :class:`Problem` from a parsed TOML document.
 
-    ``memory_limit`` (bytes, or a size such as ``"8G"``) bounds the estimated memory of the
-    network's analysis (:func:`estimate_memory`); default :func:`memory_limit`.
+    Parameters
+    ----------
+    doc : dict
+        The parsed TOML document (one table per section, see the module docstring).
+    path : str or os.PathLike, optional
+        The file it came from, for the error messages and relative paths.
+    memory_limit : int, float or str, optional
+        Bound (bytes, or a size such as ``"8G"``) on the estimated memory of the network's
+        analysis (:func:`estimate_memory`); default: that of :func:`memory_limit`.
+
+    Returns
+    -------
+    Problem
+
+    Raises
+    ------
+    ProblemError
+        Naming the file, the table and the key of a bad value.
     """
     file = str(path) if path is not None else None
     if not isinstance(doc, dict):
@@ -535,9 +524,18 @@ def parse_problem(doc: dict, *, path: str | Path | None = None, memory_limit: An
             f"unknown section [{unknown[0]}]; known sections: {list(SECTIONS)}", file=file, section=unknown[0]
         )
     meta = _keys(doc.get("problem", {}), ("name", "description"), "problem", file)
-    if "controller" not in doc:
-        raise ProblemError("missing required section [controller]", file=file, section="controller")
-    controller = controller_from_dict(doc["controller"], file=file)
+    req_table = doc.get("requirements")
+    plant_design = (
+        "plant" in doc and isinstance(req_table, dict) and req_table.get("objective") == "min_damping"
+    )
+    if "controller" not in doc and not plant_design:
+        raise ProblemError(
+            "missing required section [controller] (only a damping design for a [plant], "
+            '[requirements] objective = "min_damping", needs none)',
+            file=file,
+            section="controller",
+        )
+    controller = controller_from_dict(doc["controller"], file=file) if "controller" in doc else None
     cert = _certify_spec(doc.get("certify", {}), file)
     plant = None
     if "plant" in doc:
@@ -549,7 +547,7 @@ def parse_problem(doc: dict, *, path: str | Path | None = None, memory_limit: An
                 file=file,
                 section="plant",
             )
-        if plant.m != controller.m:
+        if controller is not None and plant.m != controller.m:
             raise ProblemError(
                 f"the plant is {plant.m}x{plant.m} but the controller is "
                 f"{controller.m}x{controller.m}: the loop u = C y, y = G u needs one size",
@@ -588,8 +586,20 @@ def parse_problem(doc: dict, *, path: str | Path | None = None, memory_limit: An
         from .campaigns.sweep import sweep_from_dict
 
         campaign = sweep_from_dict(doc["campaign"], file=file)
-    requirements, built = None, {}
-    if "requirements" in doc:
+    requirements: Any = None
+    built: dict = {}
+    if plant_design and plant is not None:
+        from .synthesis.plant import plant_requirements_from_dict
+
+        requirements = plant_requirements_from_dict(req_table, plant, file=file, reference=controller)
+    elif isinstance(req_table, dict) and req_table.get("objective") == "min_damping":
+        raise ProblemError(
+            'objective "min_damping" designs a controller for a plant: the problem needs a [plant] section',
+            file=file,
+            section="requirements",
+            key="objective",
+        )
+    elif "requirements" in doc:
         from .synthesis.requirements import requirements_from_dict
 
         if factory is not None:  # a design is verified by simulation: the scenario is needed now
@@ -630,7 +640,7 @@ def load_problem(path: str | Path, *, memory_limit: Any = None) -> Problem:
         The problem file (UTF-8 TOML).
     memory_limit : int, float or str, optional
         Refuse networks whose analysis needs more memory than this (bytes, or ``"8G"``);
-        default ``NISYNTH_MEMORY_LIMIT`` or :data:`MEMORY_LIMIT`.
+        default ``NISYNTH_MEMORY_LIMIT`` or :data:`nisynth.problem.MEMORY_LIMIT`.
 
     Raises
     ------

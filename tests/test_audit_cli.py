@@ -129,9 +129,9 @@ def test_json_round_trip_for_shipped_problems(cmd, name, tmp_path, capsys):
     applies = {
         "certify": True,
         "run": True,
-        "prove": prob.controller.is_siso,
-        "kstar": "network" in raw,
-        "analyse": "network" in raw or "plant" in raw,
+        "prove": prob.controller is not None and prob.controller.is_siso,
+        "kstar": "network" in raw and prob.controller is not None,
+        "analyse": ("network" in raw or "plant" in raw) and prob.controller is not None,
         "simulate": "simulation" in raw,
         "synthesize": "requirements" in raw,
         "campaign": "campaign" in raw,
@@ -349,7 +349,7 @@ def test_stages_without_simulation_do_not_build_the_scenario(monkeypatch, capsys
     def forbidden(*a, **k):
         raise AssertionError("simulator state built by a stage that does not simulate")
 
-    monkeypatch.setattr(sc, "_random_layout", forbidden)
+    monkeypatch.setattr(sc, "random_layout", forbidden)
     monkeypatch.setattr(sc, "_default_k", forbidden)
     prob = load_problem(PROBLEMS_DIR / "paper_experiment2.toml")
     assert "simulate" in prob.stages

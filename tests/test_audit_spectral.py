@@ -595,3 +595,26 @@ def test_float_tf_within_tolerance_decided_on_exact_binary64_values(seed, cls):
     case = _generated_case(seed, cls)
     assert case.truth and case.margin > 1e-8
     assert _verdict(case) == "holds"
+
+
+@pytest.mark.parametrize("seed", [31000583, 31000670])
+def test_near_double_axis_pole_with_cancelling_residues_is_not_certified(seed):
+    """Two axis pole pairs 1e-9..1e-8 apart (``k / ((s^2 + w1^2)(s^2 + w2^2))``, float data): the
+    cluster's summed residue is small and PSD, the individual residues are huge and of both
+    signs. A repeated pole and distinct poles give opposite readings, so never 'holds'."""
+    case = _generated_case(seed, "axis")
+    assert not case.truth
+    cert = certify_spectral(as_system(case.system(), square=True), case.prop)
+    assert cert.verdict != "holds", cert.explain()
+    assert ni.certify(case.system(), case.prop).verdict == "fails"
+
+
+def test_auto_decides_a_high_order_siso_model_exactly_when_the_numerical_methods_cannot():
+    """Order 25, a pole 1.2e-4 |z| left of the axis whose rounding estimate reaches the axis:
+    spectral and LMI are undecided; auto falls back to the exact rational method (NI holds)."""
+    case = _generated_case(31001199, "wide")
+    assert case.truth and case.order > 20  # above the order auto hands to the exact method first
+    assert _verdict(case) == "inconclusive"
+    cert = ni.certify(case.system(), case.prop)
+    assert cert.verdict == "holds", cert.explain()
+    assert "exact rational method did" in cert.reasons[0]

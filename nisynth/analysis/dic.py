@@ -5,7 +5,7 @@ Theory (docs/theory.md §7.5, paper Lemma 4). Per-agent gains ``K = diag(k_i)``;
 to the symmetric positive definite ``K^{1/2} L_M K^{1/2}``: its eigenvalues ``mu_j`` are real,
 positive and it is diagonalizable, so the loop decouples into ``mu_j C(s)/s`` and is stable iff
 every ``mu_j`` lies in the stable set ``S`` of ``g C(s)/s`` (computed exactly by
-:func:`nisynth.analysis.kstar.scalar_stable_set`).
+``nisynth.analysis.kstar.scalar_stable_set``).
 
 Box result. The eigenvalues of ``K L_M`` equal those of ``L_M^{1/2} K L_M^{1/2}``, which is
 monotone in K (Loewner order), so over the box ``0 < K' <= K`` the largest ``mu`` is
@@ -79,7 +79,11 @@ class DICReport:
         breaks Assumption 1 — as a Network (Network input) or the ``L_M`` array of the remaining
         agents (array input); ``None`` without frozen agents.
     method : str
+        How the verdicts were reached (exact homogeneous SISO path or the numerical one).
     warnings : tuple of str
+        Caveats (e.g. a ``mu`` near an end of the stable set).
+    details : dict
+        Extra diagnostic data, included in :meth:`to_dict` (empty by default).
     allow_unstable : bool
         The loop is not stable at these gains and the report was produced because the caller
         asked for it (``check_dic(..., allow_unstable=True)``); the warnings say so.
@@ -107,14 +111,39 @@ class DICReport:
     allow_unstable: bool = False
 
     def distortion_for(self, e_frozen: Any) -> np.ndarray:
-        """Steady-state active errors for the frozen agents' errors ``e_frozen`` (shape
-        ``(n_frozen,)`` or ``(n_frozen, d)`` for d-dimensional positions)."""
+        """Steady-state active errors for the frozen agents' errors ``e_frozen``.
+
+        Parameters
+        ----------
+        e_frozen : array_like
+            Errors of the frozen agents, in the order of ``frozen``: shape ``(n_frozen,)``, or
+            ``(n_frozen, d)`` for d-dimensional positions.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``distortion @ e_frozen``: the active agents' steady-state errors, shape
+            ``(n_active,)`` or ``(n_active, d)``.
+
+        Raises
+        ------
+        ShapeError
+            ``e_frozen`` does not have one row per frozen agent.
+        """
         e = np.asarray(e_frozen, dtype=float)
         if e.shape[0] != len(self.frozen):
             raise ShapeError(f"e_frozen has {e.shape[0]} rows, expected {len(self.frozen)} (frozen agents)")
         return self.distortion @ e
 
     def to_dict(self) -> dict:
+        """The report as a JSON-ready dict (arrays as lists; a repaired Network as its edges and
+        pinning gains).
+
+        Returns
+        -------
+        dict
+            One key per attribute.
+        """
         rep = self.repaired
         if rep is not None and hasattr(rep, "edges"):
             rep = {"edges": [list(e) for e in rep.edges], "pinning": np.asarray(rep.pinning).tolist()}
@@ -144,6 +173,13 @@ class DICReport:
         )
 
     def explain(self) -> str:
+        """A plain-text summary of the report: verdicts, margins, frozen agents and the repair.
+
+        Returns
+        -------
+        str
+            Several lines of text.
+        """
         lines = [
             f"DIC check ({self.method}): "
             + ("stable" if self.stable else "NOT stable")
@@ -289,7 +325,7 @@ def check_dic(
     agents : sequence of models, optional
         Heterogeneous agent models (default ``1/s`` each): numerical path.
     e_frozen : array_like, optional
-        Errors of the frozen agents for :attr:`DICReport.distortion_value` (default 1 each).
+        Errors of the frozen agents for ``DICReport.distortion_value`` (default 1 each).
     n_random : int
         Seeded random gain vectors in the box for the numerical (MIMO) check.
     seed : int
@@ -316,7 +352,7 @@ def check_dic(
     given the eigenvalues ``mu`` (computed with ``eigvalsh``; a ``mu`` within ``1e-9`` relative of
     an end of ``S`` is reported as a warning). The zero-eigenvalue count and the spectral abscissa
     are read from the eigenvalues of the full closed-loop state matrix (robots + controllers,
-    :func:`nisynth.analysis.kstar.closed_loop_matrices`) for ``M <= 400``.
+    ``nisynth.analysis.kstar.closed_loop_matrices``) for ``M <= 400``.
 
     MIMO C or heterogeneous ``agents``: no decoupling; ``stable`` is decided by the closed-loop
     eigenvalues, ``box_stable`` by the corners of ``[1e-3 k_i, k_i]`` (M <= 8) and ``n_random``

@@ -82,6 +82,7 @@ from ..freq import (
     refine_locus,
 )
 from ..lti import LTISystem, as_system, freqresp
+from ..poly import polymul, strip_leading_zeros
 
 __all__ = ["FeedbackStability", "feedback_stability", "closed_loop", "GUARDIAN_MAX_STATES"]
 
@@ -115,7 +116,8 @@ class FeedbackStability:
     verdict : {"holds", "fails", "inconclusive"}
         Whether the loop (gain 1) is internally stable.
     theorem : str or None
-        Key of the NI theorem whose hypotheses all hold (see :data:`THEOREMS`), else ``None``.
+        Key of the NI theorem whose hypotheses all hold (see
+        ``nisynth.analysis.interconnection.THEOREMS``), else ``None``.
     theorem_reason : str
         Why the theorem applies, or which hypothesis fails and its witness.
     alpha_star : float
@@ -175,6 +177,17 @@ class FeedbackStability:
         )
 
     def to_json(self, **kw: Any) -> str:
+        """The report as a JSON string (:meth:`to_dict` through ``json.dumps``).
+
+        Parameters
+        ----------
+        **kw
+            Keyword arguments passed on to ``json.dumps`` (e.g. ``indent=2``).
+
+        Returns
+        -------
+        str
+        """
         return json.dumps(self.to_dict(), **kw)
 
     def explain(self) -> str:
@@ -395,10 +408,10 @@ def _exact_siso_alpha(
     # the realizations' own polynomials (hidden modes included: internal stability judges them)
     eg, ec = exact_siso(Gs), exact_siso(Cs)
     ng, dg, nc, dc = eg.full_num, eg.full_den, ec.full_num, ec.full_den
-    num = [-c for c in _polymul(list(ng), list(nc))]
-    den = _polymul(list(dg), list(dc))
+    num = [-c for c in polymul([Fraction(x) for x in ng], [Fraction(y) for y in nc])]
+    den = polymul([Fraction(x) for x in dg], [Fraction(y) for y in dc])
     if all(c == 0 for c in num):  # G = 0 or C = 0: the loop is open, no gain moves a pole
-        st = hurwitz_exact(_strip(den))
+        st = hurwitz_exact(strip_leading_zeros(den))
         return (
             (math.inf if st else 0.0),
             ((math.inf, math.inf) if st else (0.0, 0.0)),
@@ -406,7 +419,8 @@ def _exact_siso_alpha(
             "G C = 0: the loop is open (no gain moves a pole)",
             math.nan,
         )
-    S = scalar_stable_set(_strip(num), _strip(den), exact=eg.source == ec.source == "exact")
+    exact = eg.source == ec.source == "exact"
+    S = scalar_stable_set(strip_leading_zeros(num), strip_leading_zeros(den), exact=exact)
     p1 = [a + b for a, b in zip(*_align(den, num))]
     stable1 = hurwitz_exact(p1) and not S.fixed_modes.endswith("NOT stable")
     if S.fixed_modes and "NOT stable" in S.fixed_modes:
@@ -416,21 +430,6 @@ def _exact_siso_alpha(
     else:
         alpha, br = 0.0, (0.0, 0.0)
     return alpha, br, stable1, S.fixed_modes, S.omega
-
-
-def _polymul(a: list, b: list) -> list:
-    out = [Fraction(0)] * (len(a) + len(b) - 1)
-    for i, x in enumerate(a):
-        for j, y in enumerate(b):
-            out[i + j] += Fraction(x) * Fraction(y)
-    return out
-
-
-def _strip(c: list) -> list:
-    i = 0
-    while i < len(c) - 1 and c[i] == 0:
-        i += 1
-    return c[i:]
 
 
 def _align(a: list, b: list) -> tuple[list, list]:
@@ -498,7 +497,8 @@ def feedback_stability(
         The controller, ``m x m``.
     method : {"auto", "exact", "lmi", "spectral"}
         Method of the NI / SNI certificates of the hypotheses (``"auto"``: nisynth's default,
-        except MIMO models with more than :data:`LMI_MAX_STATES` states, which use ``"spectral"``).
+        except MIMO models with more than ``nisynth.analysis.interconnection.LMI_MAX_STATES`` (40)
+        states, which use ``"spectral"``).
     rtol : float
         Relative width of the certified ``alpha*`` bracket.
 
@@ -506,7 +506,7 @@ def feedback_stability(
     -------
     FeedbackStability
         Verdict, theorem, ``alpha*``, NI robustness bound, checks and witnesses. The mathematics
-        and its sources are in the module docstring of :mod:`nisynth.analysis.interconnection`.
+        and its sources are in the module docstring of ``nisynth.analysis.interconnection``.
     """
     Gs, Cs = _pair(G, C)
     checks: list[Check] = []

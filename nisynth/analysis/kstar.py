@@ -63,6 +63,7 @@ from ..freq import (
 )
 from ..lti import LTISystem, as_system, freqresp
 from ..lti import readonly as _ro
+from ..poly import even_odd_fmpq, fmpq_poly_hi, fractions_hi, routh_column
 
 __all__ = [
     "KStar",
@@ -269,7 +270,7 @@ def _check_array_assumptions(S: Any) -> None:
 
 
 # ============================================================================ polynomials
-def _rational(sys: LTISystem) -> tuple[list[Fraction], list[Fraction], bool]:
+def rational_coefficients(sys: LTISystem) -> tuple[list[Fraction], list[Fraction], bool]:
     """``(num, den)`` as Fractions (highest power first) and whether they are the user's exact
     coefficients. State-space input goes through ``ss2tf`` (``den = det(sI - A)``, so hidden
     modes stay in the characteristic polynomial)."""
@@ -284,46 +285,20 @@ def _rational(sys: LTISystem) -> tuple[list[Fraction], list[Fraction], bool]:
     return [Fraction(float(c)) for c in np.atleast_2d(n)[0]], [Fraction(float(c)) for c in d], False
 
 
-def _fpoly(c: list[Fraction]) -> flint.fmpq_poly:
-    """flint polynomial from coefficients given highest power first."""
-    return flint.fmpq_poly([flint.fmpq(f.numerator, f.denominator) for f in reversed(c)])
-
-
-def _frac_list(p: flint.fmpq_poly) -> list[Fraction]:
-    """Coefficients of a flint polynomial, highest power first, as Fractions."""
-    cs = p.coeffs()
-    if not cs:
-        return [Fraction(0)]
-    return [Fraction(int(c.p), int(c.q)) for c in reversed(cs)]
-
-
 def loop_polynomials(C: Any, agent: Any = None) -> tuple[list[Fraction], list[Fraction], bool]:
     """Numerator and denominator (Fractions, highest power first) of the scalar loop
     ``C(s) G(s)`` with ``G = 1/s`` by default; the characteristic polynomial of a mode with
     gain g is ``den + g num`` (products of the given polynomials, no cancellation, so the
     internal modes of both blocks are kept). The flag tells whether all coefficients were exact."""
     cs = as_system(C)
-    nc, dc, exc = _rational(cs)
+    nc, dc, exc = rational_coefficients(cs)
     if agent is None:
         na, da, exa = [Fraction(1)], [Fraction(1), Fraction(0)], True
     else:
-        na, da, exa = _rational(as_system(agent))
-    num = _fpoly(nc) * _fpoly(na)
-    den = _fpoly(dc) * _fpoly(da)
-    return _frac_list(num), _frac_list(den), exc and exa
-
-
-def _even_odd(p: flint.fmpq_poly) -> tuple[flint.fmpq_poly, flint.fmpq_poly]:
-    """``p(jw) = pe(w^2) + j w po(w^2)``."""
-    cs = p.coeffs()
-    pe = [flint.fmpq(0)] * ((len(cs) + 1) // 2 + 1)
-    po = [flint.fmpq(0)] * ((len(cs) + 1) // 2 + 1)
-    for k, c in enumerate(cs):
-        if k % 2 == 0:
-            pe[k // 2] += c * (-1) ** (k // 2)
-        else:
-            po[(k - 1) // 2] += c * (-1) ** ((k - 1) // 2)
-    return flint.fmpq_poly(pe), flint.fmpq_poly(po)
+        na, da, exa = rational_coefficients(as_system(agent))
+    num = fmpq_poly_hi(nc) * fmpq_poly_hi(na)
+    den = fmpq_poly_hi(dc) * fmpq_poly_hi(da)
+    return list(fractions_hi(num)), list(fractions_hi(den)), exc and exa
 
 
 def hurwitz_exact(coeffs: list[Fraction]) -> bool:
@@ -342,14 +317,8 @@ def hurwitz_exact(coeffs: list[Fraction]) -> bool:
         c = [-x for x in c]
     if any(x <= 0 for x in c):
         return False
-    r0, r1 = c[0::2], c[1::2]
-    for _ in range(len(c) - 1):
-        if not r1 or r1[0] <= 0:
-            return False
-        r1p = r1 + [Fraction(0)] * (len(r0) - len(r1))
-        nxt = [r0[i + 1] - r0[0] * r1p[i + 1] / r1[0] for i in range(len(r0) - 1)]
-        r0, r1 = r1, nxt
-    return True
+    col = routh_column(c)
+    return len(col) == len(c) and all(v > 0 for v in col)
 
 
 # ========================================================================= scalar stable set
@@ -413,7 +382,7 @@ def scalar_stable_set(num: list[Fraction], den: list[Fraction], *, exact: bool =
     exact : bool
         Recorded in the result (whether the coefficients are the user's exact values).
     """
-    n, d = _fpoly(num), _fpoly(den)
+    n, d = fmpq_poly_hi(num), fmpq_poly_hi(den)
     if n.is_zero():
         raise ModelError("the loop numerator is identically zero (controller or agent is zero)")
     if d.is_zero():
@@ -431,14 +400,14 @@ def _stable_set(n: flint.fmpq_poly, d: flint.fmpq_poly, exact: bool) -> ScalarSt
     fixed = ""
     fixed_ok = True
     if c.degree() > 0:
-        fixed_ok = hurwitz_exact(_frac_list(c))
+        fixed_ok = hurwitz_exact(list(fractions_hi(c)))
         fixed = (
             f"common factor of degree {c.degree()} of numerator and denominator: closed-loop "
             f"modes fixed for every gain, {'stable' if fixed_ok else 'NOT stable'}"
         )
         n, d = n // c, d // c
-    ne, no = _even_odd(n)
-    de, do = _even_odd(d)
+    ne, no = even_odd_fmpq(n)
+    de, do = even_odd_fmpq(d)
     h = do * ne - de * no
     P = de * ne + flint.fmpq_poly([0, 1]) * do * no
     Q = ne * ne + flint.fmpq_poly([0, 1]) * no * no
@@ -502,7 +471,7 @@ def _stable_set(n: flint.fmpq_poly, d: flint.fmpq_poly, exact: bool) -> ScalarSt
         if rep <= 0:
             rep = Fraction(merged[i][2]) / 2 if merged and merged[i][2] > 0 else Fraction(1, 10**12)
         poly = d + n * flint.fmpq(rep.numerator, rep.denominator)
-        stable_flags.append(fixed_ok and hurwitz_exact(_frac_list(poly)))
+        stable_flags.append(fixed_ok and hurwitz_exact(list(fractions_hi(poly))))
     intervals = tuple((edges[i], edges[i + 1]) for i in range(len(edges) - 1) if stable_flags[i])
     if stable_flags and stable_flags[0]:
         if merged:
@@ -576,6 +545,12 @@ class KStar:
         return float(self.value)
 
     def to_dict(self) -> dict:
+        """The result as a JSON-ready dict (one key per attribute).
+
+        Returns
+        -------
+        dict
+        """
         return to_jsonable(
             {
                 "value": self.value,
@@ -591,6 +566,14 @@ class KStar:
         )
 
     def explain(self) -> str:
+        """A plain-text summary: ``k*`` with its certified bracket, the critical frequency and mode,
+        the gain margin, the stable gain intervals and the warnings.
+
+        Returns
+        -------
+        str
+            Several lines of text.
+        """
         lines = [
             f"k* = {self.value:.10g}  (certified bracket [{self.bracket[0]:.12g}, "
             f"{self.bracket[1]:.12g}]; method: {self.method})"
@@ -645,7 +628,8 @@ def kstar(
     Homogeneous SISO case: exact (module docstring); the bracket combines the Arb enclosure of
     ``GM`` with the certified ``lambda_max`` bracket.
 
-    Heterogeneous case: ``A_cl(k) = A_0 + k E`` (:func:`closed_loop_matrices`). What is certified:
+    Heterogeneous case: ``A_cl(k) = A_0 + k E`` (``nisynth.analysis.kstar.closed_loop_matrices``).
+    What is certified:
 
     * ``k_hi`` is unstable: an eigenvalue of ``A_cl(k_hi)`` has ``Re > 10 e`` where
       ``e = eps ||A||_1 / s`` is LAPACK's first-order error bound (``s = |y^H x|`` for unit

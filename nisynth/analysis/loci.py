@@ -271,6 +271,18 @@ class Loci:
         With a non-default agent ``1/s + delta`` (Theorem 3) Part II is replaced by the
         Theorem 3 claim ``angle gamma in (-2 pi, 0)``: no real-axis crossing for ``w > 0`` is
         positive.
+
+        Parameters
+        ----------
+        theta_margin : float, default 0.05
+            Angle (rad) left out at each end of the ``Omega_0`` arc in the Part I check: only the
+            samples with ``|theta| <= pi/2 - theta_margin`` must have ``Re gamma > 0``.
+
+        Returns
+        -------
+        RegionCheck
+            ``passed`` (``True``, ``False`` or ``None`` when undecided), every check and the
+            violations found.
         """
         checks: list[Check] = []
         viol: list[str] = []
@@ -477,6 +489,14 @@ class Loci:
 
     # -------------------------------------------------------------- output
     def explain(self) -> str:
+        """A plain-text summary: the loci, their real-axis crossings, ``k*`` and the Lemma 3 region
+        check (:meth:`check_region` with its default margin).
+
+        Returns
+        -------
+        str
+            Several lines of text.
+        """
         lines = [
             f"Eigenvalue loci: {len(self.modes)} loci, lambda(L_M) in "
             f"[{self.lambdas.min():.4g}, {self.lambdas.max():.4g}], eps = {self.eps:.3g}, "
@@ -492,6 +512,13 @@ class Loci:
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
+        """The loci as a JSON-ready dict: every mode's samples and crossings, the Laplacian
+        eigenvalues, the gains, ``k*`` and the region check.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "modes": [m.to_dict() for m in self.modes],
             "lambdas": to_jsonable(self.lambdas),
@@ -515,12 +542,16 @@ class Loci:
 
         Parameters
         ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw into; default a new figure of 6.4 x 5.2 inches.
         scale : {"symlog", "linear"}
             ``"symlog"`` keeps the large ``Omega_0`` arcs and the detail near the origin in
             one picture; ``"linear"`` clips the view to a box around the crossings.
         linthresh : float, optional
             Linear range of the symlog axes (default: a tenth of the smallest crossing or
             critical-point magnitude).
+        show_arcs : bool, default True
+            Draw the ``Omega_0`` and ``Omega_R`` arcs (dotted).
 
         Returns
         -------

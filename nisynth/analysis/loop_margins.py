@@ -183,12 +183,27 @@ class LoopMargins:
     rtol: float
 
     def to_dict(self) -> dict:
+        """The margins as a JSON-ready dict (one key per attribute; arrays as lists).
+
+        Returns
+        -------
+        dict
+        """
         out = {}
         for name in self.__dataclass_fields__:
             out[name] = to_jsonable(getattr(self, name))
         return out
 
     def explain(self) -> str:
+        """A plain-text summary: closed-loop stability, the gain, phase, delay and stability
+        margins with their frequencies, the crossings and the stable gain intervals.
+
+        Returns
+        -------
+        str
+            Several lines of text.
+        """
+
         def f(x: float | None, unit: str = "") -> str:
             return fmt_value(x, unit, 10)
 
@@ -534,7 +549,7 @@ def _polished_crossings(
     return out
 
 
-def _balanced(sys: LTISystem) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+def balanced_siso(sys: LTISystem) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     A, B, C = np.array(sys.A), np.array(sys.B), np.array(sys.C)
     d = float(sys.D[0, 0])
     if A.shape[0]:
@@ -557,14 +572,14 @@ def _minimal_balanced(sys0: LTISystem, warns: list[str]):
     reduced model is accepted only if its frequency response matches the original to ``1e-8``
     at test frequencies, otherwise the balanced full realization is kept (with a warning).
     """
-    A0, B0, C0, d0 = _balanced(sys0)
+    A0, B0, C0, d0 = balanced_siso(sys0)
     if A0.shape[0] == 0:
         return A0, B0, C0, d0
     bal = LTISystem(A0, B0, C0, np.array([[d0]]))
     red = minreal(bal)
     if red.was_minimal:
         return A0, B0, C0, d0
-    A, B, C, d = _balanced(red.system)
+    A, B, C, d = balanced_siso(red.system)
     poles = np.linalg.eigvals(A0)
     ref = max(1e-3, float(np.max(np.abs(poles))))
     wt = ref * np.array([1e-4, 3e-3, 0.07, 0.31, 1.7, 13.0]) + 0.123

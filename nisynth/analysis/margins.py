@@ -32,7 +32,7 @@ import numpy as np
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, AssumptionError, NetworkError, NotSquareError
 from ..lti import LTISystem, as_system
-from .loop_margins import LoopMargins, _balanced, fmt_value, loop_margins, real_axis_crossings
+from .loop_margins import LoopMargins, balanced_siso, fmt_value, loop_margins, real_axis_crossings
 
 __all__ = ["FormationMargins", "margins", "RAMP_CONVENTION"]
 
@@ -82,7 +82,9 @@ class FormationMargins:
     spectral_abscissa : float
         ``max Re`` of the closed-loop poles over all modes (the slowest pole).
     slowest_pole : complex
-        A pole attaining it; ``slowest_mode`` is its mode index.
+        A pole attaining it.
+    slowest_mode : int
+        The mode index of ``slowest_pole``.
     settling_time : float
         ``4/|spectral_abscissa|`` (2 % criterion) when stable, else ``math.inf``.
     controller_dc_gain : float
@@ -94,7 +96,9 @@ class FormationMargins:
     ramp_convention : str
         The sign convention of ``ramp_lag``.
     method : str
+        How the margins were computed.
     warnings : tuple of str
+        Caveats.
     allow_unstable : bool
         The margins were computed at a gain outside the stable set because the caller asked
         for it (``margins(..., allow_unstable=True)``); the warnings say so.
@@ -132,6 +136,13 @@ class FormationMargins:
     allow_unstable: bool = False
 
     def to_dict(self) -> dict:
+        """The margins as a JSON-ready dict (one key per attribute; ``mode_margins`` as a list of
+        :meth:`nisynth.LoopMargins.to_dict` dicts).
+
+        Returns
+        -------
+        dict
+        """
         out = {}
         for name in self.__dataclass_fields__:
             if name == "mode_margins":
@@ -141,6 +152,15 @@ class FormationMargins:
         return out
 
     def explain(self) -> str:
+        """A plain-text summary: the worst gain, phase and delay margins with their modes, the
+        slowest pole, the stable gains, the ramp lag and the warnings.
+
+        Returns
+        -------
+        str
+            Several lines of text.
+        """
+
         def f(x: float | None, unit: str = "") -> str:
             return fmt_value(x, unit, 6)
 
@@ -251,7 +271,7 @@ def _sni_hint(C: LTISystem) -> str | None:
     poles = C.poles()
     if np.max(poles.real) >= 0:
         return f"C(s) has a pole with Re >= 0 ({poles[np.argmax(poles.real)]:.6g}); SNI needs C stable"
-    A, B, Cm, d = _balanced(C)
+    A, B, Cm, d = balanced_siso(C)
     if real_axis_crossings(A, B, Cm, d):
         return "Im C(jw) changes sign or vanishes at some w > 0 (C is not SNI)"
     w0 = max(1.0, float(np.max(np.abs(poles))))
@@ -310,7 +330,7 @@ def margins(
     agents : list of models, optional
         One model per agent (heterogeneous teams: ``1/s``, ``1/s^2``, flexible or MIMO agents):
         the loop does not decouple and the margins come from
-        :func:`nisynth.analysis.hetero_margins.hetero_margins` (a :class:`HeteroMargins`).
+        ``nisynth.analysis.hetero_margins.hetero_margins`` (a ``HeteroMargins``).
     gains : array_like, optional
         Per-agent gain factors, with ``agents``.
 

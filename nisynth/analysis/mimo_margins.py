@@ -65,6 +65,12 @@ class DiskMargin:
     bound: str = "exact"
 
     def to_dict(self) -> dict:
+        """The disk margin as a JSON-ready dict (one key per attribute).
+
+        Returns
+        -------
+        dict
+        """
         return to_jsonable(
             {
                 "alpha": self.alpha,
@@ -167,6 +173,13 @@ class MIMOLoopMargins:
         return min((lm.dm for lm in self.loop_at_a_time if lm is not None), default=math.inf)
 
     def to_dict(self) -> dict:
+        """The margins as a JSON-ready dict: the per-channel and multiloop results, closed-loop
+        stability and poles, the worst ``gm``, ``pm``, ``dm`` and the warnings.
+
+        Returns
+        -------
+        dict
+        """
         return to_jsonable(
             {
                 "m": self.m,
@@ -183,6 +196,14 @@ class MIMOLoopMargins:
         )
 
     def explain(self) -> str:
+        """A plain-text summary: closed-loop stability, each channel's loop-at-a-time and disk
+        margins, the multiloop disk margin and the warnings.
+
+        Returns
+        -------
+        str
+            Several lines of text.
+        """
         lines = [
             f"{self.m}x{self.m} loop in unity negative feedback: closed loop "
             f"{'stable' if self.closed_loop_stable else 'UNSTABLE'}"

@@ -6,7 +6,7 @@ are parametric boxes of such ``delta`` (or, for :class:`ActuatorLag`, of agents 
 class); :meth:`UncertaintyFamily.membership` says which, with the reason.
 
 * :func:`robust_kstar`: ``inf`` over the family of the exact ``k*(delta)`` of the homogeneous loop
-  ``lambda_i k C(s)(1/s + delta(s))`` (:func:`nisynth.analysis.kstar.scalar_stable_set`), searched
+  ``lambda_i k C(s)(1/s + delta(s))`` (``nisynth.analysis.kstar.scalar_stable_set``), searched
   over the box vertices, seeded random samples and a bounded local minimisation.
 * :func:`ni_margin`: the NI robustness margin ``gamma*(k)`` of docs/theory.md §7.10 (zero
   exclusion), computed grid-free from polynomial roots.
@@ -28,13 +28,11 @@ import numpy as np
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, ModelError
 from ..lti import as_system
+from ..poly import even_odd_fmpq, fmpq_poly_hi, fractions_hi
 from .kstar import (
-    _even_odd,
-    _fpoly,
-    _frac_list,
-    _rational,
     as_lm,
     loop_polynomials,
+    rational_coefficients,
     scalar_stable_set,
 )
 
@@ -78,14 +76,14 @@ def _q(x: float) -> Fraction:
 
 def integrator_plus(delta: Poly) -> Poly:
     """``1/s + delta(s)`` as ``(num, den)``: ``(den_d + s num_d) / (s den_d)`` (no cancellation)."""
-    n, d = _fpoly(delta[0]), _fpoly(delta[1])
+    n, d = fmpq_poly_hi(delta[0]), fmpq_poly_hi(delta[1])
     s = flint.fmpq_poly([0, 1])
-    return _frac_list(d + s * n), _frac_list(s * d)
+    return list(fractions_hi(d + s * n)), list(fractions_hi(s * d))
 
 
 def _add(a: Poly, b: Poly) -> Poly:
-    na, da, nb, db = (_fpoly(x) for x in (a[0], a[1], b[0], b[1]))
-    return _frac_list(na * db + nb * da), _frac_list(da * db)
+    na, da, nb, db = (fmpq_poly_hi(x) for x in (a[0], a[1], b[0], b[1]))
+    return list(fractions_hi(na * db + nb * da)), list(fractions_hi(da * db))
 
 
 def _certify_ni(delta: Poly) -> str:
@@ -140,19 +138,55 @@ class UncertaintyFamily(ABC):
     @property
     @abstractmethod
     def box(self) -> tuple[tuple[float, float], ...]:
-        """The parameter box, one ``(lo, hi)`` per name in :attr:`names`."""
+        """The parameter box, one ``(lo, hi)`` per name in ``names``."""
 
     @abstractmethod
     def delta(self, params: Any) -> Poly:
-        """``delta(s)`` as ``(num, den)`` Fractions (highest power first)."""
+        """``delta(s)`` of the member with parameters ``params``.
+
+        Parameters
+        ----------
+        params : dict or array_like of float
+            One value per parameter: a dict keyed by the names in ``names``, or a sequence in
+            that order.
+
+        Returns
+        -------
+        tuple of (list of Fraction, list of Fraction)
+            ``(num, den)`` coefficients, highest power first.
+        """
 
     def agent(self, params: Any) -> Poly:
-        """The agent model ``1/s + delta(s)`` as ``(num, den)``."""
+        """The agent model ``1/s + delta(s)`` as ``(num, den)``.
+
+        Parameters
+        ----------
+        params : dict or array_like of float
+            The member's parameters, as for :meth:`delta`.
+
+        Returns
+        -------
+        tuple of (list of Fraction, list of Fraction)
+            ``(num, den)`` coefficients, highest power first (no cancellation).
+        """
         return integrator_plus(self.delta(params))
 
     def member(self, base: Any, params: Any) -> Any:
         """The uncertain version of a heterogeneous agent ``base``: ``base + delta(s)`` (families
-        defined by an additive ``delta``; :class:`ActuatorLag` multiplies instead)."""
+        defined by an additive ``delta``; :class:`nisynth.ActuatorLag` multiplies instead).
+
+        Parameters
+        ----------
+        base : system-like
+            The agent's nominal model (anything :func:`nisynth.as_system` accepts).
+        params : dict or array_like of float
+            The member's parameters, as for :meth:`delta`.
+
+        Returns
+        -------
+        control.TransferFunction or control.StateSpace
+            ``base + delta(s)`` as a python-control system.
+        """
         import control
 
         num, den = self.delta(params)
@@ -164,6 +198,13 @@ class UncertaintyFamily(ABC):
         return None
 
     def vertices(self) -> list[tuple[float, ...]]:
+        """The corners of the parameter box (a degenerate interval contributes one value).
+
+        Returns
+        -------
+        list of tuple of float
+            One parameter tuple per vertex, in ``names`` order.
+        """
         return list(itertools.product(*[sorted(set(b)) for b in self.box]))
 
     def _params(self, params: Any) -> tuple[float, ...]:
@@ -187,7 +228,16 @@ class UncertaintyFamily(ABC):
 
 @dataclass(frozen=True)
 class FirstOrder(UncertaintyFamily):
-    """``delta(s) = d / (tau s + 1)``, ``d in [d_lo, d_hi]``, ``tau in [tau_lo, tau_hi]`` (tau >= 0)."""
+    """``delta(s) = d / (tau s + 1)``, ``d in [d_lo, d_hi]``, ``tau in [tau_lo, tau_hi]`` (tau >= 0).
+
+    Parameters
+    ----------
+    d : float or (float, float), default (0.1, 0.5)
+        The DC gain ``delta(0)``: a number (a degenerate interval) or a ``(lo, hi)`` interval.
+    tau : float or (float, float), default (0.1, 1.0)
+        The time constant, same forms; the lower end must be >= 0 (``tau = 0`` is the static
+        ``delta = d``).
+    """
 
     d: tuple[float, float] = (0.1, 0.5)
     tau: tuple[float, float] = (0.1, 1.0)
@@ -229,7 +279,19 @@ class FirstOrder(UncertaintyFamily):
 
 @dataclass(frozen=True)
 class Resonant(UncertaintyFamily):
-    """``delta(s) = d wn^2 / (s^2 + 2 zeta wn s + wn^2)`` over a box of ``(d, wn, zeta)``."""
+    """``delta(s) = d wn^2 / (s^2 + 2 zeta wn s + wn^2)`` over a box of ``(d, wn, zeta)``.
+
+    Each parameter is a number (a degenerate interval) or a ``(lo, hi)`` interval.
+
+    Parameters
+    ----------
+    d : float or (float, float), default (0.1, 0.5)
+        The DC gain ``delta(0)``.
+    wn : float or (float, float), default (1.0, 10.0)
+        The natural frequency in rad/s (lower end >= 0).
+    zeta : float or (float, float), default (0.05, 0.5)
+        The damping ratio (lower end >= 0).
+    """
 
     d: tuple[float, float] = (0.1, 0.5)
     wn: tuple[float, float] = (1.0, 10.0)
@@ -282,7 +344,13 @@ class Resonant(UncertaintyFamily):
 
 @dataclass(frozen=True, init=False)
 class Sum(UncertaintyFamily):
-    """``delta = delta_1 + delta_2 + ...`` (parameters concatenated, named ``"<i>.<name>"``)."""
+    """``delta = delta_1 + delta_2 + ...`` (parameters concatenated, named ``"<i>.<name>"``).
+
+    Parameters
+    ----------
+    *parts : UncertaintyFamily
+        One or more families whose ``delta`` are added; the box is the product of their boxes.
+    """
 
     parts: tuple[UncertaintyFamily, ...] = ()
 
@@ -342,7 +410,25 @@ class Sum(UncertaintyFamily):
 @dataclass(frozen=True, init=False)
 class Custom(UncertaintyFamily):
     """``fn(params) -> model`` (``delta`` when ``kind="delta"``, the whole agent when ``kind="agent"``)
-    over ``box`` (a sequence of ``(lo, hi)``)."""
+    over ``box`` (a sequence of ``(lo, hi)``).
+
+    Membership in Theorem 3's class is only sampled (vertices and 8 seeded random points), never
+    proven.
+
+    Parameters
+    ----------
+    fn : callable
+        Called with the parameters as separate arguments (one argument when there is one
+        parameter; an array of them when that raises ``TypeError``); returns a system-like
+        model (anything :func:`nisynth.as_system` accepts).
+    box : sequence of (float, float)
+        One interval (or number) per parameter.
+    names : sequence of str, optional
+        Parameter names, one per box dimension; default ``p0, p1, ...``.
+    kind : {"delta", "agent"}, default "delta"
+        Whether ``fn`` returns ``delta(s)`` (agents ``1/s + delta``) or the whole agent model
+        (which then also replaces the base model in :meth:`member`).
+    """
 
     fn: Callable[..., Any] = None  # type: ignore[assignment]
     box_: tuple[tuple[float, float], ...] = ()
@@ -377,7 +463,7 @@ class Custom(UncertaintyFamily):
             sys_ = as_system(self.fn(*p) if len(p) != 1 else self.fn(p[0]))
         except TypeError:
             sys_ = as_system(self.fn(np.asarray(p)))
-        num, den, _ = _rational(sys_)
+        num, den, _ = rational_coefficients(sys_)
         return num, den
 
     def delta(self, params: Any) -> Poly:
@@ -428,7 +514,13 @@ class Custom(UncertaintyFamily):
 class ActuatorLag(UncertaintyFamily):
     """Agent ``1/(s (tau s + 1))`` (an actuator lag), ``tau in [lo, hi]``.
 
-    Not in Theorem 3's class: ``delta = 1/(s(tau s+1)) - 1/s = -tau/(tau s + 1)``."""
+    Not in Theorem 3's class: ``delta = 1/(s(tau s+1)) - 1/s = -tau/(tau s + 1)``.
+
+    Parameters
+    ----------
+    tau : float or (float, float), default (0.0, 0.2)
+        The lag time constant: a number or a ``(lo, hi)`` interval with lower end >= 0.
+    """
 
     tau: tuple[float, float] = (0.0, 0.2)
     names = ("tau",)
@@ -449,7 +541,20 @@ class ActuatorLag(UncertaintyFamily):
         return [Fraction(1)], [_q(tau), Fraction(1), Fraction(0)] if tau > 0 else [Fraction(1), Fraction(0)]
 
     def member(self, base: Any, params: Any) -> Any:
-        """``base(s) / (tau s + 1)``: the same actuator lag in front of any agent."""
+        """``base(s) / (tau s + 1)``: the same actuator lag in front of any agent.
+
+        Parameters
+        ----------
+        base : system-like
+            The agent's nominal model (anything :func:`nisynth.as_system` accepts).
+        params : dict or array_like of float
+            The lag ``tau`` (one parameter).
+
+        Returns
+        -------
+        control.TransferFunction or control.StateSpace
+            ``base`` in series with ``1/(tau s + 1)`` (``base`` itself when ``tau = 0``).
+        """
         import control
 
         (tau,) = self._params(params)
@@ -554,7 +659,10 @@ class RobustKStar:
 
 
 def _loop_of(Cnd: Poly, agent: Poly) -> Poly:
-    return (_frac_list(_fpoly(Cnd[0]) * _fpoly(agent[0])), _frac_list(_fpoly(Cnd[1]) * _fpoly(agent[1])))
+    return (
+        list(fractions_hi(fmpq_poly_hi(Cnd[0]) * fmpq_poly_hi(agent[0]))),
+        list(fractions_hi(fmpq_poly_hi(Cnd[1]) * fmpq_poly_hi(agent[1]))),
+    )
 
 
 def robust_kstar(
@@ -578,7 +686,7 @@ def robust_kstar(
     homogeneous teams only.
 
     Every member's ``k*(p) = GM(C(s) G_p(s)) / lambda_max(L_M)`` is exact
-    (:func:`nisynth.analysis.kstar.scalar_stable_set`). The infimum over the box is searched by
+    (``nisynth.analysis.kstar.scalar_stable_set``). The infimum over the box is searched by
     (i) all vertices, (ii) ``n_samples`` seeded uniform samples, (iii) a bounded Powell
     minimisation started at the worst point found — so ``value`` is an upper bound on the true
     infimum, attained by ``worst``. Proven: when the family is in Theorem 3's class with a known
@@ -586,6 +694,34 @@ def robust_kstar(
     ``ni_margin(C, net, k).gamma > gamma_f`` (zero exclusion); ``proven_k`` is the largest such k
     found by bisection on ``(0, nominal k*)``. Monotonicity of ``k*`` in each parameter along the
     worst point is checked on 9 points and reported as observed (not proven).
+
+    Parameters
+    ----------
+    C : system-like
+        The SISO controller (anything :func:`nisynth.as_system` accepts).
+    net : Network or array_like
+        A :class:`nisynth.Network` or a symmetric ``L_M`` satisfying Assumption 1.
+    family : UncertaintyFamily
+        The uncertainty family (e.g. :class:`nisynth.FirstOrder`, :class:`nisynth.Sum`).
+    n_samples : int, default 64
+        Number of seeded uniform random samples of the box (>= 0).
+    seed : int, default 0
+        Seed of the random samples.
+    refine : bool, default True
+        Run the bounded Powell minimisation from the worst point found (homogeneous teams
+        only).
+    agents : sequence of system-like, optional
+        One nominal model per agent (a heterogeneous team); default: homogeneous agents
+        ``family.agent(p)``.
+    uncertain : iterable of int, optional
+        With ``agents``: the indices of the agents that carry the uncertainty; default every
+        agent.
+
+    Returns
+    -------
+    RobustKStar
+        The worst member found, the nominal ``k*``, the family's membership in Theorem 3's
+        class, what is proven and every evaluated sample.
     """
     if not isinstance(family, UncertaintyFamily):
         raise ArgumentError(f"family must be an UncertaintyFamily, got {type(family).__name__}")
@@ -598,7 +734,7 @@ def robust_kstar(
     Cs = as_system(C)
     if not Cs.is_siso:
         raise ModelError("robust_kstar needs a SISO controller (homogeneous decoupled loops)")
-    Cn, Cd, _ = _rational(Cs)
+    Cn, Cd, _ = rational_coefficients(Cs)
     box = family.box
     samples: list[tuple[tuple[float, ...], float]] = []
 
@@ -849,6 +985,23 @@ def ni_margin(C: Any, net: Any, k: float) -> NIMargin:
     ``z_i(w)`` is outside it; ``s = 0`` is never a root (``g N(0) D_d(0) != 0``); the degree is
     constant when ``1 + g C(inf) tau delta(inf) != 0``. Hence stability (zero exclusion). Not
     claimed: that some NI delta with ``||delta||_inf = gamma*`` destabilizes (tightness).
+
+    Parameters
+    ----------
+    C : system-like
+        The SISO controller (anything :func:`nisynth.as_system` accepts).
+    net : Network or array_like
+        A :class:`nisynth.Network` or a symmetric ``L_M`` satisfying Assumption 1; all its
+        eigenvalues are used when the network is small enough, otherwise only ``lambda_max``
+        (with a warning).
+    k : float
+        The gain, finite and > 0.
+
+    Returns
+    -------
+    NIMargin
+        ``gamma*(k)`` with the frequency and mode attaining it (``gamma = 0`` when the nominal
+        loop is not stable at ``k``).
     """
     try:
         k = float(k)
@@ -881,12 +1034,12 @@ def ni_margin(C: Any, net: Any, k: float) -> NIMargin:
             "nominal loop not stable at this k: no margin",
             tuple(warnings),
         )
-    Cn, Cd, _ = _rational(Cs)
-    N = _fpoly(Cn)
-    D = _fpoly(Cd)
+    Cn, Cd, _ = rational_coefficients(Cs)
+    N = fmpq_poly_hi(Cn)
+    D = fmpq_poly_hi(Cd)
     x = flint.fmpq_poly([0, 1])
     s = flint.fmpq_poly([0, 1])
-    ne, no = _even_odd(N)
+    ne, no = even_odd_fmpq(N)
     best = (math.inf, math.nan, math.nan)
     old = flint.ctx.prec
     flint.ctx.prec = 160
@@ -895,7 +1048,7 @@ def ni_margin(C: Any, net: Any, k: float) -> NIMargin:
             gq = Fraction(float(k * lam))
             g = flint.fmpq(gq.numerator, gq.denominator)
             p = s * D + N * g
-            pe, po = _even_odd(p)
+            pe, po = even_odd_fmpq(p)
             A = pe * pe + x * po * po
             B = (g * g) * x * (ne * ne + x * no * no)
             R = pe * ne + x * po * no

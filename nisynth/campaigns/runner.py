@@ -32,7 +32,7 @@ from typing import Any
 
 from ..errors import ArgumentError, NisynthError, ProblemError
 from .scenario import Context, error_row, run_scenario
-from .store import CampaignStoreError, ResultsExistError, Store, _normal
+from .store import CampaignStoreError, ResultsExistError, Store, normal_row
 from .summary import CampaignResult
 from .sweep import Sweep, expand, sweep_from_dict
 
@@ -54,11 +54,18 @@ class CampaignIncompleteError(NisynthError, RuntimeError):
     """Scenarios of a campaign could not be run: their workers kept failing (infrastructural
     errors) after every retry. Everything else ran and is saved.
 
-    Attributes
+    Parameters
     ----------
     result : CampaignResult
         The campaign's result (``status = "incomplete"``); the rows that could not run have
         ``error_kind = "infrastructure"``.
+    retries : int
+        How many times each lost scenario was retried (for the message).
+
+    Attributes
+    ----------
+    result : CampaignResult
+        The ``result`` argument.
     """
 
     def __init__(self, result: CampaignResult, retries: int) -> None:
@@ -172,7 +179,28 @@ def _sweep(problem: Any, sweep: Any) -> Sweep:
 
 
 def make_context(problem: Any, sweep: Sweep) -> Context:
-    """The shared data of a campaign on ``problem``."""
+    """The shared data of a campaign on ``problem``.
+
+    Parameters
+    ----------
+    problem : Problem
+        A loaded problem with a ``[network]`` (which must satisfy Assumption 1).
+    sweep : Sweep
+        The campaign's sweep (its controllers, seed and arena).
+
+    Returns
+    -------
+    Context
+        The controllers to compare (the sweep's, else the problem's controller), the checked
+        network, the base simulation scenario, the sweep and the arena of random layouts.
+
+    Raises
+    ------
+    ProblemError
+        If the problem has no network.
+    AssumptionError
+        If the network violates Assumption 1.
+    """
     from ..sim import Scenario, formation_offsets
 
     if problem.network is None:
@@ -223,7 +251,21 @@ def _defaults(problem: Any) -> dict:
 
 
 def scenarios(problem: Any, sweep: Any = None) -> list[dict]:
-    """The scenario specs a campaign on ``problem`` runs (without running them)."""
+    """The scenario specs a campaign on ``problem`` runs (without running them).
+
+    Parameters
+    ----------
+    problem : Problem or path
+        A loaded problem, or its TOML file.
+    sweep : Sweep or dict, optional
+        The sweep (default: the problem's ``[campaign]`` section).
+
+    Returns
+    -------
+    list of dict
+        One spec per scenario (``id``, ``index``, ``seed`` and the parameter values), in
+        scenario order, as :func:`nisynth.campaigns.expand` produces them.
+    """
     prob = _problem(problem)
     sw = _sweep(prob, sweep)
     ctx = make_context(prob, sw)
@@ -479,7 +521,7 @@ def campaign(
         A loaded problem (or its TOML file) with a ``[network]``; its simulation tables give
         the formation, reference and initial layout.
     sweep : Sweep or dict, optional
-        The sweep (default: the problem's ``[campaign]`` section); see :mod:`nisynth.campaigns.sweep`.
+        The sweep (default: the problem's ``[campaign]`` section); see :class:`nisynth.Sweep`.
     workers : int, optional
         Local processes (default: all cores); ``1`` runs serially in this process.
     dask : str, distributed.Client or cluster, optional
@@ -493,7 +535,7 @@ def campaign(
         whose error was infrastructural, ``error_kind = "infrastructure"``).
     overwrite : bool
         Replace the campaign already in ``out``. Without ``resume`` or ``overwrite``, a folder
-        holding a campaign is refused (:class:`ResultsExistError`).
+        holding a campaign is refused (:class:`~nisynth.campaigns.ResultsExistError`).
     progress : bool
         Show a tqdm progress bar.
     plots : bool
@@ -558,7 +600,7 @@ def campaign(
             bars.append(
                 tqdm(total=len(specs), initial=len(done), desc=f"campaign {sw.name}", unit="scn", leave=False)
             )
-        norm = [_normal(r) for r in new]
+        norm = [normal_row(r) for r in new]
         for r in norm:
             rows[r["id"]] = r
         if store is not None:

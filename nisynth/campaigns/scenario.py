@@ -100,14 +100,17 @@ class Context:
     Attributes
     ----------
     problem_name : str
+        Name of the problem.
     controllers : dict of str -> LTISystem
+        The controllers to compare, by name.
     network : Network
         The problem's network (graph ``"problem"``; pinning of generated graphs).
     base : Scenario
         The problem's simulation scenario (formation, reference, initial layout, agents).
     sweep : Sweep
+        The campaign's sweep.
     arena : (4,) tuple
-        Region of random initial layouts.
+        Region ``(xmin, xmax, ymin, ymax)`` of random initial layouts.
     """
 
     problem_name: str
@@ -217,7 +220,7 @@ def build_simulation(ctx: Context, spec: dict, net: Any, k: float, unc: list[int
     initial positions) on the problem's formation and reference."""
     from ..lti import as_system
     from ..sim import Event, Reference
-    from ..sim.scenario import _random_layout
+    from ..sim.scenario import random_layout
 
     sw = ctx.sweep
     base = ctx.base
@@ -245,7 +248,7 @@ def build_simulation(ctx: Context, spec: dict, net: Any, k: float, unc: list[int
     th = base.initial_headings
     if spec.get("initial") == "random":
         rng = np.random.default_rng([int(spec["seed"]), 0x1A])
-        p0 = _random_layout(M, np.asarray(ctx.arena, float), sw.min_separation, rng)
+        p0 = random_layout(M, np.asarray(ctx.arena, float), sw.min_separation, rng)
         th = rng.uniform(-np.pi, np.pi, M) if model == "unicycle" else np.zeros(M)
     return base.with_overrides(
         controller=ctx.controllers[spec["controller"]],
@@ -385,7 +388,22 @@ def _frozen_phase_stable(C: Any, net: Any, models: list, kk: np.ndarray) -> bool
 def run_scenario(ctx: Context, spec: dict) -> dict:
     """Analyse and simulate one scenario; never raises: a failure is recorded in the row
     (``status = "error"``, ``error`` = the exception's type and message, ``error_kind`` =
-    ``"scenario"``, or ``"infrastructure"`` for a :class:`MemoryError`)."""
+    ``"scenario"``, or ``"infrastructure"`` for a :class:`MemoryError`).
+
+    Parameters
+    ----------
+    ctx : Context
+        The campaign's shared data (:func:`nisynth.campaigns.make_context`).
+    spec : dict
+        One scenario spec (:func:`nisynth.campaigns.scenarios`): ``id``, ``index``, ``seed`` and
+        the parameter values.
+
+    Returns
+    -------
+    dict
+        The scenario's row of the result table (every column of
+        :attr:`nisynth.CampaignResult.columns`).
+    """
     t0 = time.perf_counter()
     row = {key: spec.get(key) for key in ("id", "index", "seed", *PARAMETERS)}
     row.update({c: None for c in RESULT_COLUMNS})

@@ -51,8 +51,17 @@ _write = os.write
 class CampaignStoreError(NisynthError, OSError):
     """A campaign's results could not be written (e.g. the disk is full).
 
+    Parameters
+    ----------
+    message : str
+        What failed (``str(exc)`` is this message).
+    path : str or os.PathLike
+        The file that could not be written.
+
     Attributes
     ----------
+    message : str
+        The ``message`` argument.
     path : str
         The file that could not be written.
     """
@@ -118,7 +127,7 @@ def decode(text: str, typ: type) -> Any:
     return text
 
 
-def _normal(row: dict) -> dict:
+def normal_row(row: dict) -> dict:
     """A row as it reads back from the CSV (``None`` strings become ``""``)."""
     out = {}
     for c, t in COLUMN_TYPES.items():
@@ -284,7 +293,7 @@ class Store:
         if self._fd is None:
             raise RuntimeError("Store.append before Store.open")
         for row in rows:
-            data = _row_line(_normal(row))
+            data = _row_line(normal_row(row))
             try:
                 _write_all(self._fd, data)
             except OSError as exc:

@@ -39,9 +39,25 @@ def _rate(rows: list[dict]) -> float:
 
 
 def success_by(rows: list[dict], name: str) -> list[dict]:
-    """Success rate of ``rows`` grouped by parameter ``name``: ``[{value, n, success_rate,
-    errors}]``; numeric values with more than :data:`NUMERIC_BINS` distinct values are binned.
-    Rows that are no results (:func:`is_lost`) are left out."""
+    """Success rate of ``rows`` grouped by the value of parameter ``name``.
+
+    Numeric values with more than ``NUMERIC_BINS`` (6) distinct values are grouped into that
+    many equal-width bins. Rows that are no results (scenarios that could not run,
+    ``error_kind = "infrastructure"``) are left out.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of a campaign table (``CampaignResult.rows``).
+    name : str
+        The column to group by (a swept parameter, e.g. ``"k_fraction"`` or ``"controller"``).
+
+    Returns
+    -------
+    list of dict
+        One ``{"value", "n", "success_rate", "errors"}`` per non-empty group, in value order
+        (a bin's value is its interval as text).
+    """
     rows = [r for r in rows if not is_lost(r)]
     vals = [r.get(name) for r in rows]
     numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals if v is not None)
@@ -71,6 +87,7 @@ class CampaignResult:
     Attributes
     ----------
     name, problem : str
+        Name of the campaign and of its problem.
     rows : tuple of dict
         The tidy table: ``id, index, seed``, the parameters, the verdicts (``status``,
         ``success``, ``analysis_stable``, ``sim_verdict``, ``agree``, ``dic_stable``,
@@ -79,12 +96,18 @@ class CampaignResult:
         ``control_effort``, ``spectral_abscissa``), ``error`` text, ``error_kind``
         (``""``, ``"scenario"`` or ``"infrastructure"``) and ``elapsed`` (s).
     sweep : Sweep
+        The sweep that was run.
     executed, reused : int
         Scenarios run by this call, and rows taken from a resumed results folder.
     elapsed : float
         Wall time of the runs (s).
     backend : str
+        Where the scenarios ran (serial, processes, or a Dask cluster), in words.
     out : Path or None
+        The results folder, if the campaign was saved.
+    context : nisynth.campaigns.Context or None
+        The campaign context (controllers, network, defaults), needed by :meth:`resimulate`
+        and :meth:`plot`; ``None`` for a result loaded without it.
     retries : tuple of dict
         The infrastructural failures met and what was done: ``cause``, ``scenarios``,
         ``retried``, ``given_up``.
@@ -105,6 +128,7 @@ class CampaignResult:
     # ------------------------------------------------------------------ table
     @property
     def columns(self) -> tuple[str, ...]:
+        """Names of the table's columns, in table order."""
         from .store import COLUMNS
 
         return COLUMNS
@@ -113,8 +137,18 @@ class CampaignResult:
         return len(self.rows)
 
     def table(self, exclude: tuple[str, ...] = ("elapsed",)) -> list[dict]:
-        """The rows without the columns ``exclude`` (by default the wall time, the only
-        column that differs between two runs of the same campaign)."""
+        """The rows without some columns.
+
+        Parameters
+        ----------
+        exclude : tuple of str
+            Columns to leave out; by default the wall time, the only column that differs
+            between two runs of the same campaign.
+
+        Returns
+        -------
+        list of dict
+        """
         return [{k: v for k, v in r.items() if k not in exclude} for r in self.rows]
 
     def to_pandas(self):
@@ -124,6 +158,18 @@ class CampaignResult:
         return pd.DataFrame(list(self.rows), columns=list(self.columns))
 
     def to_csv(self, path: str | Path) -> Path:
+        """Write the table as CSV (every column, in the results folder's encoding).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (overwritten).
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
+        """
         import csv
 
         from .store import COLUMNS, encode
@@ -163,7 +209,21 @@ class CampaignResult:
         return [p for p in PARAMETERS if len({r.get(p) for r in self.rows}) > 1]
 
     def worst(self, n: int = 5) -> list[dict]:
-        """The ``n`` worst scenarios that ran (module docstring for the ranking)."""
+        """The ``n`` worst scenarios that ran.
+
+        Ranked by failure first, then by ``k_ratio = k / k*`` (closeness of the gain to the
+        stability limit), then by settling time.
+
+        Parameters
+        ----------
+        n : int
+            Number of rows to return.
+
+        Returns
+        -------
+        list of dict
+            Rows, worst first.
+        """
         ok = [r for r in self.rows if r["status"] == "ok"]
 
         def key(r: dict) -> tuple:
@@ -232,9 +292,22 @@ class CampaignResult:
         )
 
     def to_dict(self) -> dict:
+        """JSON-ready dictionary: the :meth:`summary` and the path of the table (or ``None``).
+
+        Returns
+        -------
+        dict
+        """
         return {"summary": self.summary(), "table": str(self.out / "campaign.csv") if self.out else None}
 
     def explain(self) -> str:
+        """Plain-text report: success and agreement rates, per controller and per parameter,
+        the worst scenarios, errors and retries.
+
+        Returns
+        -------
+        str
+        """
         s = self.summary()
         lines = [
             f"Campaign {self.name!r} on {self.problem}: {s['scenarios']} scenarios "
@@ -281,7 +354,18 @@ class CampaignResult:
 
     # ----------------------------------------------------------------- replay
     def spec(self, row_or_id: Any) -> dict:
-        """The scenario spec of a row (or row id), as the runner received it."""
+        """The scenario spec of a row (or row id), as the runner received it.
+
+        Parameters
+        ----------
+        row_or_id : dict or str
+            A row of ``rows`` or its ``id``.
+
+        Returns
+        -------
+        dict
+            ``id``, ``index``, ``seed`` and the value of every parameter.
+        """
         from .sweep import PARAMETERS
 
         row = row_or_id if isinstance(row_or_id, dict) else next(r for r in self.rows if r["id"] == row_or_id)
@@ -291,8 +375,24 @@ class CampaignResult:
         return spec
 
     def resimulate(self, row_or_id: Any, **overrides: Any):
-        """Re-run one scenario's simulation (full output, e.g. for plots); ``overrides`` are
-        :class:`nisynth.sim.Scenario` fields."""
+        """Re-run one scenario's simulation (full output, e.g. for plots).
+
+        Parameters
+        ----------
+        row_or_id : dict or str
+            A row of ``rows`` or its ``id``.
+        **overrides
+            :class:`nisynth.Scenario` fields to change, passed on to :func:`nisynth.simulate`.
+
+        Returns
+        -------
+        SimResult
+
+        Raises
+        ------
+        RuntimeError
+            If the result has no campaign context.
+        """
         from ..sim import simulate
         from .scenario import analyse, build_simulation
 
@@ -306,7 +406,18 @@ class CampaignResult:
     # ------------------------------------------------------------------ plots
     def plot(self, n_worst: int | None = None) -> dict:
         """Figures: ``success`` (rate against each parameter) and, per worst scenario,
-        ``worst-<id>-trajectories`` and ``worst-<id>-errors`` (re-simulated)."""
+        ``worst-<id>-trajectories`` and ``worst-<id>-errors`` (re-simulated).
+
+        Parameters
+        ----------
+        n_worst : int, optional
+            Number of worst scenarios to re-simulate (default: the sweep's ``worst``).
+
+        Returns
+        -------
+        dict
+            ``{name: matplotlib.figure.Figure}``.
+        """
         from ..sim import plot as simplot
 
         figs = {"success": plot_success(self)}
@@ -324,7 +435,20 @@ class CampaignResult:
         return figs
 
     def save(self, out: str | Path, *, plots: bool = True) -> Path:
-        """Write ``summary.json`` (and the plots as PNG) into ``out``; the table is already there."""
+        """Write ``summary.json`` (and the plots as PNG) into ``out``; the table is already there.
+
+        Parameters
+        ----------
+        out : str or os.PathLike
+            The results folder (created if needed).
+        plots : bool
+            Also write the figures of :meth:`plot` as PNG files.
+
+        Returns
+        -------
+        pathlib.Path
+            The folder.
+        """
         o = Path(out)
         o.mkdir(parents=True, exist_ok=True)
         (o / "summary.json").write_text(json.dumps(self.summary(), indent=2))
@@ -338,7 +462,17 @@ class CampaignResult:
 
 
 def plot_success(result: CampaignResult):
-    """Success rate against each varied parameter, one panel each, bars split by controller."""
+    """Success rate against each varied parameter, one panel each, bars split by controller.
+
+    Parameters
+    ----------
+    result : CampaignResult
+        The campaign to plot.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib.pyplot as plt
 
     params = [p for p in result.varied() if p != "controller"] or ["controller"]

@@ -118,10 +118,15 @@ _SUBSET = ("loss", "uncertain")
 class Sweep:
     """A parsed ``[campaign]`` table (immutable).
 
+    Build it with :func:`nisynth.sweep_from_dict`; every field has the default of the
+    corresponding ``[campaign]`` key.
+
     Attributes
     ----------
     name : str
+        Name of the campaign (results folder, reports).
     mode : {"grid", "random"}
+        Cartesian product of the parameter values, or seeded random draws.
     samples : int
         Number of random draws (random mode).
     seed : int
@@ -141,10 +146,14 @@ class Sweep:
     loss_time, reconfigure_after : float
         When lost agents fail, and the delay before they are removed (s).
     fault : {"hardware", "communication"}
+        Kind of fault of a lost agent (passed to the loss event of the simulation).
     reference : {"problem", "static"}
         Keep the problem's target motion, or a static target at its start.
-    arena : (4,) tuple, min_separation : float
-        Region and spacing of random initial layouts.
+    arena : (4,) tuple or None
+        Region ``(xmin, xmax, ymin, ymax)`` of random initial layouts (``None``: the
+        problem's ``[agents]`` arena, else ``(-1, 1, -1, 1)``).
+    min_separation : float
+        Smallest distance between agents of a random initial layout.
     repair : {"pin", "connect"}
         How a network that breaks Assumption 1 is repaired.
     worst : int
@@ -187,12 +196,34 @@ class Sweep:
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def to_dict(self) -> dict:
+        """The table as given, JSON-ready (values JSON cannot hold become strings).
+
+        Returns
+        -------
+        dict
+        """
         return json.loads(json.dumps(self.raw, default=str))
 
     def with_controllers(self, controllers: Any) -> Sweep:
         """The same sweep comparing other controllers: a mapping ``{name: model}`` of SISO
         models (anything :func:`nisynth.lti.as_system` accepts, e.g. the ``.controller`` of a
-        synthesized design)."""
+        synthesized design).
+
+        Parameters
+        ----------
+        controllers : dict
+            Non-empty mapping ``{name: model}``; each model must be SISO.
+
+        Returns
+        -------
+        Sweep
+            A copy whose ``controllers`` (and ``raw``, hence the fingerprint) are replaced.
+
+        Raises
+        ------
+        ArgumentError
+            For an empty or non-mapping argument or a model that is not SISO.
+        """
         from dataclasses import replace
 
         from ..errors import ArgumentError
@@ -327,7 +358,19 @@ def _parse_parameter(name: str, spec: Any, mode: str, err) -> Any:
 
 def sweep_from_dict(table: Any, *, file: str | None = None) -> Sweep:
     """Parse a ``[campaign]`` table (module docstring); bad keys or values raise
-    :class:`~nisynth.errors.ProblemError` naming the file, ``[campaign]`` and the key."""
+    :class:`~nisynth.errors.ProblemError` naming the file, ``[campaign]`` and the key.
+
+    Parameters
+    ----------
+    table : dict
+        The ``[campaign]`` table (keys: the attributes of :class:`~nisynth.Sweep`).
+    file : str, optional
+        Name of the problem file, for the error messages.
+
+    Returns
+    -------
+    Sweep
+    """
     err = _err(file)
     if not isinstance(table, dict):
         raise err(f"[campaign] must be a table, got {type(table).__name__}")
@@ -380,7 +423,7 @@ def sweep_from_dict(table: Any, *, file: str | None = None) -> Sweep:
             raise err(f"arena must be [xmin, xmax, ymin, ymax], got {a!r}", "arena")
         kw["arena"] = tuple(float(x) for x in a)
     if "controllers" in table:
-        from ..problem import controller_from_dict
+        from ..models import controller_from_dict
 
         cs = table["controllers"]
         if not isinstance(cs, list) or not cs:

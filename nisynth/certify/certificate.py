@@ -55,6 +55,12 @@ class Check:
             object.__setattr__(self, "passed", bool(self.passed))
 
     def to_dict(self) -> dict:
+        """JSON-ready dictionary of the check (``name``, ``passed``, ``value``, ``tol``, ``detail``).
+
+        Returns
+        -------
+        dict
+        """
         return {
             "name": self.name,
             "passed": self.passed,
@@ -200,13 +206,24 @@ class Certificate:
         }
 
     def to_json(self, **kw: Any) -> str:
+        """The certificate as a JSON string (:meth:`to_dict` through ``json.dumps``).
+
+        Parameters
+        ----------
+        **kw
+            Keyword arguments passed on to ``json.dumps`` (``indent``, ``sort_keys``, ...).
+
+        Returns
+        -------
+        str
+        """
         return json.dumps(self.to_dict(), **kw)
 
     @cached_property
     def diagnosis(self) -> dict | None:
         """For a failed certificate with its model: every violating interval of ``j[G - G^*] >= 0``,
         the worst (most negative normalised) violation and the likely cause
-        (:func:`nisynth.certify.diagnose.diagnose`); ``None`` otherwise. Explains, never decides."""
+        (``nisynth.certify.diagnose.diagnose``); ``None`` otherwise. Explains, never decides."""
         if self.verdict != "fails" or self.model is None:
             return None
         from .diagnose import diagnose

@@ -76,29 +76,20 @@ def _worst_in(G: LTISystem, lo: float, hi: float) -> tuple[float, float]:
 
 def _siso_intervals(G: LTISystem) -> list[tuple[float, float]]:
     """Exact sign-change analysis of ``Im G(jw)`` (module docstring)."""
-    from flint import fmpq, fmpq_poly
+    from flint import fmpq_poly
 
     from ..lti import exact_siso
+    from ..poly import jw_parts, to_fmpq
 
     ex = exact_siso(G)
     num, den = ex.num, ex.den
 
-    def poly(c):  # highest power first -> flint (ascending)
-        return fmpq_poly([fmpq(x.numerator, x.denominator) for x in reversed(c)])
+    def parts(p):  # p(jw) = re(w) + j im(w), real polynomials in w (flint, ascending)
+        re, im = jw_parts(reversed(p), Fraction(0))
+        return fmpq_poly([to_fmpq(c) for c in re]), fmpq_poly([to_fmpq(c) for c in im])
 
-    def jw_parts(p):  # p(jw) = re(w) + j im(w), real polynomials in w
-        coeffs = list(reversed(p))  # ascending powers of s
-        re, im = [Fraction(0)] * len(coeffs), [Fraction(0)] * len(coeffs)
-        for k, c in enumerate(coeffs):
-            unit = [1, 1j, -1, -1j][k % 4]
-            if unit in (1, -1):
-                re[k] = c * int(unit.real)
-            else:
-                im[k] = c * int(unit.imag)
-        return poly(list(reversed(re))), poly(list(reversed(im)))
-
-    nr, ni_ = jw_parts(num)
-    dr, di = jw_parts(den)
+    nr, ni_ = parts(num)
+    dr, di = parts(den)
     m = ni_ * dr - nr * di  # Im[N conj(D)]
     if m.is_zero():
         return []
@@ -115,7 +106,7 @@ def _siso_intervals(G: LTISystem) -> list[tuple[float, float]]:
             if a == 0
             else (Fraction(a) * 2 + 1 if not math.isfinite(b) else (Fraction(a) + Fraction(b)) / 2)
         )
-        if m(fmpq(t.numerator, t.denominator)) > 0:
+        if m(to_fmpq(t)) > 0:
             out.append((a, b))
     return out
 

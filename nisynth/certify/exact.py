@@ -102,6 +102,24 @@ from flint import fmpq, fmpq_mat, fmpq_poly
 
 from ..errors import ArgumentError, ModelError
 from ..lti import LTISystem, as_system, exact_matrices, exact_siso, freqresp
+from ..poly import (
+    even_odd_fmpq,
+    fmpq_poly_hi,
+    fraction,
+    fractions_hi,
+    frequency_polys_fmpq,
+    from_x_to_s2,
+    halve,
+    isolate_positive,
+    reflect,
+    routh_column,
+    sign_at_root,
+    sign_variations,
+    sturm_chain,
+    sturm_count,
+    to_fmpq,
+    trailing_zeros,
+)
 from .certificate import Certificate, Check
 from .common import Prepared, check_options, fail_certificate, prepare, rel_tol
 
@@ -114,26 +132,6 @@ _EPS = float(np.finfo(float).eps)
 
 
 # =============================================================== polynomial helpers
-def _fq(c: Any) -> fmpq:
-    """Exact rational value of an int, Fraction or binary64 float."""
-    f = c if isinstance(c, Fraction) else Fraction(c)
-    return fmpq(f.numerator, f.denominator)
-
-
-def _fr(c: fmpq) -> Fraction:
-    return Fraction(int(c.p), int(c.q))
-
-
-def _poly_hi(coeffs: Any) -> fmpq_poly:
-    """Polynomial from coefficients listed highest power first."""
-    return fmpq_poly([_fq(c) for c in reversed(list(coeffs))])
-
-
-def _coeffs_hi(p: fmpq_poly) -> tuple[Fraction, ...]:
-    cs = p.coeffs()
-    return tuple(_fr(c) for c in reversed(cs)) if cs else (Fraction(0),)
-
-
 def _mpf(c: Any) -> mpmath.mpf:
     """A rational (fmpq, Fraction, int) as an 80-bit mpmath number (any magnitude)."""
     if isinstance(c, fmpq):
@@ -169,28 +167,6 @@ def _sqrt_num(c: Any, digits: int = 10) -> str:
 
 def _sign(v: Any) -> int:
     return (v > 0) - (v < 0)
-
-
-def _reflect(p: fmpq_poly) -> fmpq_poly:
-    """``p(-s)``."""
-    return fmpq_poly([c if i % 2 == 0 else -c for i, c in enumerate(p.coeffs())])
-
-
-def _even_odd(p: fmpq_poly) -> tuple[fmpq_poly, fmpq_poly]:
-    """``(E, O)`` with ``p(jw) = E(w^2) + j w O(w^2)`` for real ``w``."""
-    c = p.coeffs()
-    ev = [c[i] if (i // 2) % 2 == 0 else -c[i] for i in range(0, len(c), 2)]
-    od = [c[i] if (i // 2) % 2 == 0 else -c[i] for i in range(1, len(c), 2)]
-    return fmpq_poly(ev), fmpq_poly(od)
-
-
-def _from_x_to_s2(f: fmpq_poly) -> fmpq_poly:
-    """``f(-s^2)``: the polynomial in ``s`` whose roots are ``+-j sqrt(x)`` for roots ``x`` of f."""
-    out = []
-    for i, c in enumerate(f.coeffs()):
-        out += [c if i % 2 == 0 else -c, fmpq(0)]
-    g = fmpq_poly(out[:-1] if out else [])
-    return -g if not g.is_zero() and g.leading_coefficient() < 0 else g
 
 
 def _fmt(p: fmpq_poly, var: str = "x") -> str:
@@ -243,64 +219,7 @@ def _bits(p: fmpq_poly) -> int:
     return max([max(int(c.p).bit_length(), int(c.q).bit_length()) for c in p.coeffs()] + [0])
 
 
-def _trailing_zeros(p: fmpq_poly) -> int:
-    cs = p.coeffs()
-    k = 0
-    while k < len(cs) and cs[k] == 0:
-        k += 1
-    return k
-
-
 # ------------------------------------------------------------------ Sturm chains
-def _primitive(p: fmpq_poly) -> fmpq_poly:
-    """Positive multiple of ``p`` with coprime integer coefficients (same signs everywhere)."""
-    z = p.numer()
-    c = z.content()
-    return fmpq_poly(z) / c if c != 0 else p
-
-
-def _sturm(p: fmpq_poly) -> list[fmpq_poly]:
-    """Sturm chain over Q: ``p0 = p``, ``p1 = p'``, and ``p_{i+1}`` the primitive positive
-    multiple of ``-rem(p_{i-1}, p_i)`` (positive scaling leaves every sign variation unchanged
-    and keeps the coefficients small)."""
-    chain = [p]
-    dp = p.derivative()
-    if dp.is_zero():
-        return chain
-    chain.append(dp)
-    while chain[-1].degree() > 0:
-        r = chain[-2] % chain[-1]
-        if r.is_zero():
-            break
-        chain.append(_primitive(-r))
-    return chain
-
-
-def _variations(chain: list[fmpq_poly], x: fmpq | None) -> int:
-    """Sign variations of the chain at ``x`` (``None`` means ``+inf``), zeros skipped."""
-    signs = [_sign(p.leading_coefficient()) if x is None else _sign(p(x)) for p in chain]
-    signs = [s for s in signs if s != 0]
-    return sum(1 for a, b in zip(signs, signs[1:]) if a != b)
-
-
-def _count(chain: list[fmpq_poly], a: fmpq, b: fmpq | None) -> int:
-    """Distinct roots of ``chain[0]`` in ``(a, b]`` (requires ``chain[0](a) != 0``)."""
-    return _variations(chain, a) - _variations(chain, b)
-
-
-def _root_bound(p: fmpq_poly) -> fmpq:
-    """Cauchy bound: every root satisfies ``|x| < 1 + max |c_i / c_n|``."""
-    cs = p.coeffs()
-    lc = cs[-1]
-    m = fmpq(0)
-    for c in cs[:-1]:
-        v = c / lc
-        v = -v if v < 0 else v
-        if v > m:
-            m = v
-    return m + 1
-
-
 @dataclass(frozen=True)
 class _Root:
     """A real root held by a square-free rational polynomial and an isolating interval
@@ -330,123 +249,23 @@ class _Root:
         lo, hi, f = self.lo, self.hi, self.poly
         if lo == hi:
             return self
-        tol = _fq(rel) if rel > 0 else fmpq(0)
-        slo = _sign(f(lo))
+        tol = to_fmpq(rel) if rel > 0 else fmpq(0)
         while hi - lo > tol * hi:
-            mid = (lo + hi) / 2
-            sm = _sign(f(mid))
-            if sm == 0:
-                return _Root(f, mid, mid, self.mult)
-            if sm == slo:
-                lo = mid
-            else:
-                hi = mid
+            lo, hi = halve(f, lo, hi)  # (mid, mid) at an exact root ends the loop
         return _Root(f, lo, hi, self.mult)
 
     def halve(self) -> _Root:
-        mid = (self.lo + self.hi) / 2
-        sm = _sign(self.poly(mid))
-        if sm == 0:
-            return _Root(self.poly, mid, mid, self.mult)
-        if sm == _sign(self.poly(self.lo)):
-            return _Root(self.poly, mid, self.hi, self.mult)
-        return _Root(self.poly, self.lo, mid, self.mult)
+        lo, hi = halve(self.poly, self.lo, self.hi)
+        return _Root(self.poly, lo, hi, self.mult)
 
     def interval(self) -> list[Fraction]:
-        return [_fr(self.lo), _fr(self.hi)]
-
-
-def _dyadic(x: Any) -> fmpq:
-    man, exp = x.man_exp()
-    man, exp = int(man), int(exp)
-    return fmpq(man * 2**exp) if exp >= 0 else fmpq(man, 2**-exp)
+        return [fraction(self.lo), fraction(self.hi)]
 
 
 def _isolate_positive(f: fmpq_poly, mult: int = 1, chain: list[fmpq_poly] | None = None) -> list[_Root]:
-    """Isolate the roots in ``(0, inf)`` of a square-free ``f`` with ``f(0) != 0``.
-
-    The number of roots is the Sturm count ``V(0) - V(inf)``. Candidate intervals come from
-    Arb's certified complex root isolation (python-flint); they are accepted only after an
-    exact check (rational end points in ``(0, inf)``, a sign change of ``f`` across each,
-    pairwise disjoint, as many as the Sturm count), otherwise Sturm bisection is used.
-    """
-    if f.degree() < 1:
-        return []
-    chain = chain if chain is not None else _sturm(f)
-    zero = fmpq(0)
-    total = _count(chain, zero, None)
-    if total == 0:
-        return []
-    try:
-        out = []
-        for z, _m in f.numer().complex_roots():
-            if not z.imag.is_zero():
-                continue
-            mid, rad = _dyadic(z.real.mid()), _dyadic(z.real.rad())
-            if f(mid) == 0:
-                if mid > 0:
-                    out.append(_Root(f, mid, mid, mult))
-                continue
-            rad = rad * 2 if rad > 0 else abs(mid) / 2**60 + fmpq(1, 2**1000)
-            lo, hi = mid - rad, mid + rad
-            if hi <= 0:
-                continue
-            if lo <= 0 or f(lo) * f(hi) >= 0:
-                raise ValueError("unverified root ball")
-            out.append(_Root(f, lo, hi, mult))
-        out.sort(key=lambda r: r.lo)
-        if len(out) == total and all(a.hi < b.lo for a, b in zip(out, out[1:])):
-            return out
-    except ValueError:
-        pass
-    return _bisect_positive(f, chain, mult)
-
-
-def _bisect_positive(f: fmpq_poly, chain: list[fmpq_poly], mult: int) -> list[_Root]:
-    """Sturm bisection with dyadic end points on ``(0, 2^k]`` (Cauchy bound)."""
-    zero = fmpq(0)
-    rb = _root_bound(f)
-    bound = fmpq(2) ** max(1, int(rb.p).bit_length() - int(rb.q).bit_length() + 2)
-    out: list[_Root] = []
-    stack = [(zero, bound)]
-    while stack:
-        lo, hi = stack.pop()
-        c = _count(chain, lo, hi)
-        if c == 0:
-            continue
-        if c == 1:
-            out.append(_Root(f, lo, hi, mult))
-            continue
-        mid = (lo + hi) / 2
-        if f(mid) == 0:
-            out.append(_Root(f, mid, mid, mult))
-            eps = (hi - lo) / 4
-            while True:
-                a, b = mid - eps, mid + eps
-                if f(a) != 0 and f(b) != 0 and _count(chain, a, b) == 1:
-                    break
-                eps /= 2
-            stack += [(lo, a), (b, hi)]
-        else:
-            stack += [(lo, mid), (mid, hi)]
-    return sorted(out, key=lambda r: r.lo)
-
-
-def _sign_at_root(g: fmpq_poly, root: _Root) -> int:
-    """Exact sign of ``g`` at the root held by ``root`` (Sturm-refined isolation)."""
-    if root.exact:
-        return _sign(g(root.lo))
-    h = root.poly.gcd(g)
-    if h.degree() > 0 and _sign(h(root.lo)) * _sign(h(root.hi)) < 0:
-        return 0
-    chain = _sturm(g)
-    r = root
-    while True:
-        if r.exact:
-            return _sign(g(r.lo))
-        if g(r.lo) != 0 and g(r.hi) != 0 and _count(chain, r.lo, r.hi) == 0:
-            return _sign(g(r.hi))
-        r = r.halve()
+    """The roots in ``(0, inf)`` of a square-free ``f`` with ``f(0) != 0``
+    (:func:`nisynth.poly.isolate_positive`), held as :class:`_Root` of multiplicity ``mult``."""
+    return [_Root(f, lo, hi, mult) for lo, hi in isolate_positive(f, chain)]
 
 
 # ------------------------------------------------------------------ Routh array
@@ -472,16 +291,7 @@ def _routh(p: fmpq_poly) -> _Routh:
         c = [-v for v in c]
     if n <= 0:
         return _Routh((c[0],), True, 0)
-    width = n // 2 + 1
-    r0 = c[0::2] + [fmpq(0)] * (width - len(c[0::2]))
-    r1 = c[1::2] + [fmpq(0)] * (width - len(c[1::2]))
-    col = [r0[0], r1[0]]
-    for _ in range(2, n + 1):
-        if r1[0] == 0:
-            break
-        new = [(r1[0] * r0[j + 1] - r0[0] * r1[j + 1]) / r1[0] for j in range(width - 1)] + [fmpq(0)]
-        r0, r1 = r1, new
-        col.append(r1[0])
+    col = routh_column(c)
     if any(v == 0 for v in col):
         return _Routh(tuple(col), False, None)
     changes = sum(1 for a, b in zip(col, col[1:]) if _sign(a) != _sign(b))
@@ -510,14 +320,14 @@ class _Poles:
 
 
 def _pole_structure(den: fmpq_poly) -> _Poles:
-    k0 = _trailing_zeros(den)
+    k0 = trailing_zeros(den)
     dp = den.right_shift(k0) if k0 else den
-    sym = dp.gcd(_reflect(dp))
+    sym = dp.gcd(reflect(dp))
     rest = dp // sym
     axis: list[_Root] = []
     off: list[fmpq_poly] = []
     if sym.degree() > 0:
-        beta, odd = _even_odd(sym)
+        beta, odd = even_odd_fmpq(sym)
         if not odd.is_zero():  # pragma: no cover - gcd(p(s), p(-s)) is even when p(0) != 0
             raise AssertionError("symmetric part of the denominator is not even")
         _, facs = beta.factor_squarefree()
@@ -525,7 +335,7 @@ def _pole_structure(den: fmpq_poly) -> _Poles:
             roots = _isolate_positive(f, int(m))
             axis += roots
             if len(roots) < f.degree():
-                off.append(_from_x_to_s2(f))
+                off.append(from_x_to_s2(f))
     axis.sort(key=lambda r: r.lo)
     return _Poles(k0, sym, rest, _routh(rest), tuple(axis), tuple(off))
 
@@ -557,10 +367,10 @@ def _exact_matrices(sys: LTISystem) -> tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq]
     """Exact ``(A, B, C, D)`` of a SISO realization (:func:`nisynth.lti.exact_matrices`)."""
     n = sys.n
     Ae, Be, Ce, De = exact_matrices(sys)
-    A = fmpq_mat(n, n, [_fq(v) for row in Ae for v in row])
-    B = fmpq_mat(n, 1, [_fq(v) for row in Be for v in row])
-    C = fmpq_mat(1, n, [_fq(v) for row in Ce for v in row])
-    return A, B, C, _fq(De[0][0])
+    A = fmpq_mat(n, n, [to_fmpq(v) for row in Ae for v in row])
+    B = fmpq_mat(n, 1, [to_fmpq(v) for row in Be for v in row])
+    C = fmpq_mat(1, n, [to_fmpq(v) for row in Ce for v in row])
+    return A, B, C, to_fmpq(De[0][0])
 
 
 @dataclass(frozen=True)
@@ -605,14 +415,14 @@ def _exact_tf(prep: Prepared) -> _TF:
             "the verdict is exact for those binary64 values"
         )
     return _TF(
-        _poly_hi(ex.num),
-        _poly_hi(ex.den),
-        _poly_hi(ex.hidden),
+        fmpq_poly_hi(ex.num),
+        fmpq_poly_hi(ex.den),
+        fmpq_poly_hi(ex.hidden),
         ex.source,
         note,
         True,
-        _poly_hi(ex.full_num),
-        _poly_hi(ex.full_den),
+        fmpq_poly_hi(ex.full_num),
+        fmpq_poly_hi(ex.full_den),
     )
 
 
@@ -641,18 +451,18 @@ def _g_original(prep: Prepared, tf: _TF, w: Fraction) -> tuple[Fraction, Fractio
     sys = prep.original
     if tf.source != "state-space" or sys.n == 0:
         num, den = tf.full_num, tf.full_den
-        xw = _fq(w * w)
-        ne, no = _even_odd(num)
-        de, do = _even_odd(den)
-        a, b = _fr(ne(xw)), w * _fr(no(xw))
-        c, d = _fr(de(xw)), w * _fr(do(xw))
+        xw = to_fmpq(w * w)
+        ne, no = even_odd_fmpq(num)
+        de, do = even_odd_fmpq(den)
+        a, b = fraction(ne(xw)), w * fraction(no(xw))
+        c, d = fraction(de(xw)), w * fraction(do(xw))
         m = c * c + d * d
         if m == 0:
             return None
         return (a * c + b * d) / m, (b * c - a * d) / m
     A, B, C, dd = _exact_matrices(sys)
     n = sys.n
-    wq = _fq(w)
+    wq = to_fmpq(w)
     M = fmpq_mat(2 * n, 2 * n)
     rhs = fmpq_mat(2 * n, 1)
     for i in range(n):
@@ -668,7 +478,7 @@ def _g_original(prep: Prepared, tf: _TF, w: Fraction) -> tuple[Fraction, Fractio
         return None
     re = dd + sum((C[0, j] * x[j, 0] for j in range(n)), fmpq(0))
     im = sum((C[0, j] * x[n + j, 0] for j in range(n)), fmpq(0))
-    return _fr(re), _fr(im)
+    return fraction(re), fraction(im)
 
 
 #: relative size (per unit of degree) below which a coefficient of float-derived data counts
@@ -695,7 +505,7 @@ def _root_magnitudes(p: fmpq_poly) -> list[float]:
     the coefficients defeat float64)."""
     if p.is_zero():
         return []
-    k = _trailing_zeros(p)
+    k = trailing_zeros(p)
     p = p.right_shift(k) if k else p
     if p.degree() < 1:
         return []
@@ -761,8 +571,8 @@ def _q_insensitive(
     ``max_j |q_j| x^j``, or else ``Im G`` is itself at rounding level against ``|G|`` on the whole
     band (``w |q| <= tol |N| |D|``, a lossless model up to rounding). A numerator coefficient that is
     tiny against ``N`` but carries ``q`` (``Im G`` small against ``|G|``) is genuine."""
-    q = -_even_odd(num * _reflect(den))[1]
-    dq = -_even_odd(dnum * _reflect(den))[1]
+    q = -even_odd_fmpq(num * reflect(den))[1]
+    dq = -even_odd_fmpq(dnum * reflect(den))[1]
     lo, hi = math.log(band[0]), math.log(band[1])
     lt = math.log(tol)
     small_change = lossless = True
@@ -902,42 +712,38 @@ class _Analysis:
 
     def im_g(self, w: Fraction) -> Fraction | None:
         """Exact ``Im G(jw)`` at a rational ``w`` (``None`` at a pole)."""
-        x = _fq(w * w)
+        x = to_fmpq(w * w)
         dv = self.d(x)
         if dv == 0:
             return None
-        return -w * _fr(self.q(x)) / _fr(dv)
+        return -w * fraction(self.q(x)) / fraction(dv)
 
     def g_float(self, w: float) -> complex:
         """``G(jw)`` from the exact polynomials, evaluated in binary64 from exact values."""
         wf = Fraction(w)
-        x = _fq(wf * wf)
-        dv = _fr(self.d(x))
-        return complex(_flt(_fr(self.r(x)) / dv), _flt(-wf * _fr(self.q(x)) / dv))
+        x = to_fmpq(wf * wf)
+        dv = fraction(self.d(x))
+        return complex(_flt(fraction(self.r(x)) / dv), _flt(-wf * fraction(self.q(x)) / dv))
 
 
 def _analyse(tf: _TF) -> _Analysis:
     num, den = tf.num, tf.den
-    p = num * _reflect(den)
-    r, odd = _even_odd(p)
-    q = -odd
-    de, do = _even_odd(den)
-    d = de * de + fmpq_poly([0, 1]) * do * do
+    q, d, r = frequency_polys_fmpq(num, den)
     poles = _pole_structure(den)
     if q.is_zero():
         return _Analysis(tf, q, r, d, 0, q, [], None, None, [], poles, _routh(den))
-    k = _trailing_zeros(q)
+    k = trailing_zeros(q)
     qt = q.right_shift(k) if k else q
-    chain = _sturm(qt)
+    chain = sturm_chain(qt)
     zero = fmpq(0)
-    v0, vinf = _variations(chain, zero), _variations(chain, None)
+    v0, vinf = sign_variations(chain, zero), sign_variations(chain, None)
     sqf = []
     chains: list[list[fmpq_poly]] = []
     if qt.degree() > 0:
         _, facs = qt.factor_squarefree()
         for f, m in facs:
-            fchain = chain if len(facs) == 1 and m == 1 else _sturm(f)
-            sqf.append((f, int(m), _count(fchain, zero, None)))
+            fchain = chain if len(facs) == 1 and m == 1 else sturm_chain(f)
+            sqf.append((f, int(m), sturm_count(fchain, zero, None)))
             chains.append(fchain)
     an = _Analysis(tf, q, r, d, k, qt, chain, v0, vinf, sqf, poles, _routh(den))
     an.extra["chains"] = chains
@@ -958,9 +764,9 @@ def _axis_residues(an: _Analysis) -> list[_Residue]:
     ``rho = Ne De' + x No Do'`` and ``sigma = No De' - Ne Do'``."""
     if not an.poles.axis:
         return []
-    ne, no = _even_odd(an.tf.num)
+    ne, no = even_odd_fmpq(an.tf.num)
     dd = an.tf.den.derivative()
-    de, do = _even_odd(dd)
+    de, do = even_odd_fmpq(dd)
     xpoly = fmpq_poly([0, 1])
     rho = ne * de + xpoly * no * do
     sigma = no * de - ne * do
@@ -969,8 +775,8 @@ def _axis_residues(an: _Analysis) -> list[_Residue]:
     for root in an.poles.axis:
         if root.mult != 1:
             continue
-        real = _sign_at_root(rho, root) == 0
-        sg = -_sign_at_root(sigma, root)
+        real = sign_at_root(rho, root.poly, root.lo, root.hi) == 0
+        sg = -sign_at_root(sigma, root.poly, root.lo, root.hi)
         rr = root.refine(1e-15)
         xm = (rr.lo + rr.hi) / 2
         m = mag(xm)
@@ -983,8 +789,8 @@ def _axis_residues(an: _Analysis) -> list[_Residue]:
 def _rational_sqrt_inside(lo: fmpq, hi: fmpq | None) -> Fraction:
     """A dyadic rational ``w > 0`` with ``lo < w^2 < hi`` (``hi = None``: no upper bound), found
     in integer arithmetic (no float conversion, any magnitude)."""
-    L = _fr(lo)
-    H = 2 * L + 1 if hi is None else _fr(hi)
+    L = fraction(lo)
+    H = 2 * L + 1 if hi is None else fraction(hi)
     gap = H - L
     k = max(0, (gap.denominator.bit_length() - gap.numerator.bit_length()) // 2)
     while True:
@@ -999,13 +805,13 @@ def _rational_sqrt_inside(lo: fmpq, hi: fmpq | None) -> Fraction:
 
 def _points_inside(lo: fmpq, hi: fmpq | None, count: int) -> list[Fraction]:
     """``count`` distinct rational frequencies ``w`` with ``w^2`` spread over ``(lo, hi)``."""
-    L = _fr(lo)
-    H = 2 * L + 1 if hi is None else _fr(hi)
+    L = fraction(lo)
+    H = 2 * L + 1 if hi is None else fraction(hi)
     out = []
     for i in range(count):
         a = L + (H - L) * i / count
         b = L + (H - L) * (i + 1) / count
-        out.append(_rational_sqrt_inside(_fq(a), _fq(b)))
+        out.append(_rational_sqrt_inside(to_fmpq(a), to_fmpq(b)))
     return out
 
 
@@ -1166,7 +972,7 @@ def _touch_witness(an: _Analysis) -> dict | None:
         "im_G": 0.0,
     }
     if r.exact:
-        x0 = _fr(r.lo)
+        x0 = fraction(r.lo)
         a, b = math.isqrt(x0.numerator), math.isqrt(x0.denominator)
         if a * a == x0.numerator and b * b == x0.denominator:
             out["omega_exact"] = Fraction(a, b)
@@ -1267,10 +1073,10 @@ def _cross_check(an: _Analysis, prep: Prepared, scale: float, rtol: float | None
         go = _g_original(prep, an.tf, w)
         if gi is None or go is None:
             continue
-        x = _fq(w * w)
+        x = to_fmpq(w * w)
         ws.append(w)
         vals.append(go)
-        if go != (_fr(an.r(x)) / _fr(an.d(x)), gi):
+        if go != (fraction(an.r(x)) / fraction(an.d(x)), gi):
             return (
                 Check(
                     "exact transfer function re-evaluated from the data",
@@ -1447,7 +1253,7 @@ def _poles_witness(po: _Poles) -> dict:
     r = po.axis[0].refine(1e-15)
     return {
         "kind": "imaginary-axis pole",
-        "factor": _fmt(_from_x_to_s2(r.poly), "s"),
+        "factor": _fmt(from_x_to_s2(r.poly), "s"),
         "x_interval": r.interval(),
         "omega": r.omega(),
         "omega_text": r.omega_text(),
@@ -1495,7 +1301,7 @@ def _ni_checks(an: _Analysis, prop: str) -> tuple[list[Check], dict]:
         r = multi[0].refine(1e-15)
         wit["pole"] = {
             "kind": "repeated imaginary-axis pole",
-            "factor": _fmt(_from_x_to_s2(r.poly), "s"),
+            "factor": _fmt(from_x_to_s2(r.poly), "s"),
             "multiplicity": r.mult,
             "omega": r.omega(),
             "x_interval": r.interval(),
@@ -1526,7 +1332,7 @@ def _ni_checks(an: _Analysis, prop: str) -> tuple[list[Check], dict]:
         )
         checks.append(Check(name, lim >= 0, str(lim), None, f"exact limit {lim}; {why}"))
         if lim < 0 and "pole" not in wit:
-            wit["pole"] = {"kind": "negative origin residue", "limit": _fr(lim), "multiplicity": po.k0}
+            wit["pole"] = {"kind": "negative origin residue", "limit": fraction(lim), "multiplicity": po.k0}
     for res in _axis_residues(an):
         rr = res.root.refine(1e-12)
         w0 = rr.omega()
@@ -1552,7 +1358,7 @@ def _ni_checks(an: _Analysis, prop: str) -> tuple[list[Check], dict]:
                 "kind": "imaginary-axis residue not real >= 0",
                 "omega": w0,
                 "K0": res.approx,
-                "factor": _fmt(_from_x_to_s2(res.root.poly), "s"),
+                "factor": _fmt(from_x_to_s2(res.root.poly), "s"),
             }
     if an.q_zero:
         checks.append(
@@ -1779,12 +1585,12 @@ def _certify_tf(
     witness: dict[str, Any] = {
         "num": _fmt(tf.num, "s"),
         "den": _fmt(tf.den, "s"),
-        "num_coeffs": _coeffs_hi(tf.num),
-        "den_coeffs": _coeffs_hi(tf.den),
+        "num_coeffs": fractions_hi(tf.num),
+        "den_coeffs": fractions_hi(tf.den),
         "coefficients": "exact" if tf.source == "exact" else "float converted exactly",
         "cancelled": {"factor": _fmt(tf.cancelled, "s"), "degree": tf.cancelled.degree()},
         "q": _fmt(an.q),
-        "q_coeffs": _coeffs_hi(an.q),
+        "q_coeffs": fractions_hi(an.q),
         "k": an.k,
         "qt": _fmt(an.qt),
         "d": _fmt(an.d),
@@ -1862,7 +1668,7 @@ def _certify_tf(
                     True if agree else None,
                     fim,
                     None,
-                    f"exact Im G(j {viol['omega_exact']}) = {_brief_num(_fq(viol['im_G_exact']))}",
+                    f"exact Im G(j {viol['omega_exact']}) = {_brief_num(to_fmpq(viol['im_G_exact']))}",
                 )
             )
             rx = _recheck_exact(viol, prep, tf, False)

@@ -3444,9 +3444,8 @@ def _exact_realization_check(prep) -> Check | None:
     if not prep.original.is_siso:
         return None
     try:
-        from flint import fmpq, fmpq_poly
-
         from ..lti import exact_siso
+        from ..poly import fmpq_poly_hi
 
         mod = exact_siso(prep.original)
         mn = prep.minimal
@@ -3460,10 +3459,7 @@ def _exact_realization_check(prep) -> Check | None:
             "the exact transfer function of the realization could not be compared with the model's",
         )
 
-    def poly(c):
-        return fmpq_poly([fmpq(x.numerator, x.denominator) for x in reversed(c)])
-
-    same = poly(mod.num) * poly(rea.den) == poly(rea.num) * poly(mod.den)
+    same = fmpq_poly_hi(mod.num) * fmpq_poly_hi(rea.den) == fmpq_poly_hi(rea.num) * fmpq_poly_hi(mod.den)
     return Check(
         "realization exact",
         True if same else None,

@@ -55,7 +55,7 @@ def _system_info(ns) -> dict:
 
 
 def _dense(ns, prop: str, method: str, **options: Any) -> Certificate:
-    from . import certify
+    from .dispatch import certify_system as certify
 
     sys = ns.system()
     cert = certify(sys, prop, method, **options)
@@ -101,7 +101,7 @@ def certify_networked(
         ``method="lemma1"``, ``parts=(certificate of G,)``, checks on ``L_M``. A violated
         Assumption 1 makes an SNI/SSNI certificate fail with the violation as reason.
     """
-    from . import certify
+    from .dispatch import certify_system as certify
 
     prop = check_property(prop)
     if not structured:

@@ -101,7 +101,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -111,6 +110,7 @@ from scipy.optimize import minimize_scalar
 from ..errors import ArgumentError
 from ..lti import LTISystem, as_system, freqresp, minreal
 from ..lti import readonly as _ro
+from ..poly import even_odd_fmpq, reflect, routh_hurwitz, to_fmpq, trailing_zeros
 from .certificate import Certificate, Check, to_jsonable
 from .common import DEFAULT_RTOL, check_options, prepare, rel_tol
 
@@ -403,27 +403,6 @@ class _PoleMap:
         return sel
 
 
-def _routh_hurwitz(p: Any) -> bool:
-    """``True`` when the rational polynomial ``p`` (a ``flint.fmpq_poly``) is Hurwitz (Routh
-    array over Q; a zero in the first column means it is not)."""
-    c = [p[k] for k in range(p.degree(), -1, -1)]
-    n = len(c) - 1
-    if n <= 0:
-        return True
-    prev, cur = c[0::2], c[1::2]
-    first = [prev[0]]
-    for _ in range(n):
-        if not cur or cur[0] == 0:
-            return False
-        first.append(cur[0])
-        nxt = [
-            (cur[0] * prev[k + 1] - prev[0] * (cur[k + 1] if k + 1 < len(cur) else 0)) / cur[0]
-            for k in range(len(prev) - 1)
-        ]
-        prev, cur = cur, nxt
-    return all(f > 0 for f in first) or all(f < 0 for f in first)
-
-
 #: SISO float realizations up to this order are also analysed at their exact binary64 value
 MAX_EXACT_SS_ORDER = 32
 #: working precision (bits) of the ball arithmetic used on exact rational SISO data
@@ -455,11 +434,7 @@ class _ExactSISO:
     def q(self) -> Any:
         """``q`` with ``H(w) = 2 w q(w^2) / |D(jw)|^2`` (``N(s) D(-s) = sum_k c_k s^k``,
         ``q(x) = -sum_i c_{2i+1} (-x)^i``), a ``flint.fmpq_poly``."""
-        from flint import fmpq_poly
-
-        dm = fmpq_poly([self.den[k] * (-1) ** k for k in range(self.den.degree() + 1)])
-        prod = self.num * dm
-        return fmpq_poly([-prod[2 * i + 1] * (-1) ** i for i in range((prod.degree() + 1) // 2)])
+        return -even_odd_fmpq(self.num * reflect(self.den))[1]
 
     def frequency_facts(self) -> dict:
         """Exact sign structure of ``H`` on ``w > 0``: ``q`` identically zero, sign of its leading
@@ -499,13 +474,12 @@ class _ExactSISO:
         """Every ``w > 0`` where ``H(w) = -2 Im G(jw)`` can change sign, exactly: ``H = 2 w q(w^2)
         / |D(jw)|^2`` with ``q(x) = -sum_i c_{2i+1} (-x)^i`` from ``N(s) D(-s) = sum_k c_k s^k``;
         the positive roots of ``q`` are isolated in ball arithmetic (all of them)."""
-        from flint import ctx, fmpq_poly
+        from flint import ctx
 
         q = self.q()
         if q.is_zero():
             return np.zeros(0)
-        while q[0] == 0:
-            q = fmpq_poly([q[k] for k in range(1, q.degree() + 1)])
+        q = q.right_shift(trailing_zeros(q))
         if q.degree() == 0:
             return np.zeros(0)
         old = ctx.prec
@@ -563,7 +537,7 @@ def _exact_siso(sys: LTISystem) -> _ExactSISO | None:
             ex.realization = _modal_realization(n, d, k0, dp, sum(mu for _, mu in axis))
             if sys.rational is None:
                 # hidden modes of the realization: det(sI - A) / den, exactly
-                entries = [fmpq(*Fraction(float(v)).as_integer_ratio()) for v in sys.A.ravel()]
+                entries = [to_fmpq(float(v)) for v in sys.A.ravel()]
                 ch = fmpq_mat(sys.n, sys.n, entries).charpoly()
                 ex.charpoly = ch
                 g = ch / ch.leading_coefficient() // (d / d.leading_coefficient())
@@ -592,10 +566,10 @@ def _exact_eig_location(
     if n > MAX_EXACT_SS_ORDER:
         return None
     try:
-        from flint import ctx, fmpq, fmpq_mat
+        from flint import ctx, fmpq_mat
 
         if charpoly is None:
-            entries = [fmpq(*Fraction(float(v)).as_integer_ratio()) for v in np.asarray(A, float).ravel()]
+            entries = [to_fmpq(float(v)) for v in np.asarray(A, float).ravel()]
             charpoly = fmpq_mat(n, n, entries).charpoly()
         old = ctx.prec
         ctx.prec = _EXACT_PREC
@@ -637,18 +611,14 @@ def _locate_roots(d: Any) -> tuple[int, list[tuple[float, int]], bool, Any]:
     root 0, the roots ``+-j w0`` as ``(w0, multiplicity)``, whether a root has ``Re s > 0``, and
     ``dp = d / s^k0``. ``S = gcd(dp(s), dp(-s))`` holds every root whose mirror is a root (the
     axis roots among them; ``S(s) = beta(-s^2)``) and ``dp / S`` has none on the axis (Routh)."""
-    from flint import fmpq_poly
 
-    k0 = 0
-    while k0 <= d.degree() and d[k0] == 0:
-        k0 += 1
-    dp = fmpq_poly([d[k] for k in range(k0, d.degree() + 1)])
-    refl = fmpq_poly([dp[k] * (-1) ** k for k in range(dp.degree() + 1)])
-    sym = dp.gcd(refl)
-    rhp = not _routh_hurwitz(dp // sym)
+    k0 = trailing_zeros(d)
+    dp = d.right_shift(k0)
+    sym = dp.gcd(reflect(dp))
+    rhp = not routh_hurwitz(list(reversed((dp // sym).coeffs())))
     axis: list[tuple[float, int]] = []
     if sym.degree() > 0:
-        beta = fmpq_poly([sym[2 * i] * (-1) ** i for i in range(sym.degree() // 2 + 1)])
+        beta = even_odd_fmpq(sym)[0]
         for r, mult in beta.complex_roots():
             if r.imag.is_zero() and r.real > 0:
                 axis.append((math.sqrt(float(r.real.mid())), int(mult)))
@@ -1023,8 +993,9 @@ def _axis_analysis(A: np.ndarray, B: np.ndarray, C: np.ndarray, pm: _PoleMap, rt
             None,
             z,
             rtol,
-            f"pole {z:.6g} has |Re z|/|z| = {abs(z.real) / abs(z):.2g} <= {rtol:.2g}: floating point "
-            "cannot decide whether it is on the axis, just left of it or just right of it",
+            f"pole {z:.6g} has |Re z|/|z| = {abs(z.real) / abs(z):.2g}, "
+            + (f"<= {rtol:.2g}" if abs(z.real) <= rtol * abs(z) else "within its rounding-error estimate")
+            + ": floating point cannot decide whether it is on the axis, just left of it or just right of it",
         )
         ax.checks.append(c)
         ax.reasons.append(c.detail)
@@ -1094,6 +1065,12 @@ def _axis_analysis(A: np.ndarray, B: np.ndarray, C: np.ndarray, pm: _PoleMap, rt
             )
             ax.checks.append(c)
             _worsen(ax, "fails" if clear else "marginal", c.detail)
+            ax.witness.setdefault("pole", complex(1j * w0))
+            continue
+        split = _cluster_split_check(A1, B1, C1, w0, k, rtol) if k > 1 else None
+        if split is not None:
+            ax.checks.append(split)
+            _worsen(ax, "marginal", split.detail)
             ax.witness.setdefault("pole", complex(1j * w0))
             continue
         Pm = A1 + 1j * w0 * np.eye(2 * k)
@@ -1167,6 +1144,49 @@ def _axis_analysis(A: np.ndarray, B: np.ndarray, C: np.ndarray, pm: _PoleMap, rt
         R1s = (R1 + R1.T) / 2
         ax.R1s = np.zeros_like(R1s) if np.linalg.norm(R1s, 2) <= base else R1s
     return ax
+
+
+def _cluster_split_check(
+    A1: np.ndarray, B1: np.ndarray, C1: np.ndarray, w0: float, k: int, rtol: float
+) -> Check | None:
+    """Undecided check when a cluster of ``k > 1`` pole pairs at ``+-j w0`` may be distinct poles
+    whose residues cancel.
+
+    The cluster ``A1`` passed the semisimplicity test ``A1^2 + w0^2 I ~ 0`` to a tolerance. Its
+    computed frequencies differ, and they may be one repeated semisimple pole (its residue is
+    the cluster's sum ``K0``) or distinct poles closer than the tolerance (each has its own
+    residue ``K_i = j C1 x_i y_i^H B1``, ``y_i^H x_i = 1``, and every one must be Hermitian PSD).
+    When the individual residues are large and indefinite while their sum is small (a near
+    double pole of ``k / ((s^2 + w1^2)(s^2 + w2^2))``: two huge residues of opposite sign),
+    the two readings give opposite verdicts and floating point cannot choose: the check is
+    undecided. ``None`` when the cluster is a repeat to working precision or no residue
+    cancels.
+    """
+    ev, X = np.linalg.eig(A1)
+    up = np.nonzero(ev.imag > 0)[0]
+    spread = float(np.ptp(ev.imag[up])) if up.size else 0.0
+    if up.size < 2 or spread <= 1e3 * _EPS * max(w0, 1e-300):
+        return None
+    try:
+        Yl = np.linalg.inv(X)
+    except np.linalg.LinAlgError:
+        return None
+    Ks = [1j * np.outer(C1 @ X[:, i], Yl[i, :] @ B1) for i in up]
+    K0 = np.sum(Ks, axis=0)
+    size = max(float(np.linalg.norm(K, 2)) for K in Ks)
+    worst = min(float(np.linalg.eigvalsh((K + K.conj().T) / 2)[0]) for K in Ks)
+    total = float(np.linalg.norm(K0, 2))
+    if not (worst < -0.1 * size and size > 10 * max(total, max(rtol, 1e3 * _EPS) * size)):
+        return None
+    return Check(
+        f"poles at +-j{w0:.6g} repeated or distinct",
+        None,
+        {"spread": spread, "residue_size": size, "lambda_min": worst, "cluster_residue": total},
+        CLUSTER_RTOL,
+        f"the {2 * k} poles at +-j{w0:.6g} agree to {spread / w0:.2g} relative: one repeated pole "
+        f"(residue of size {total:.3g}) or distinct poles whose residues of size {size:.3g} are "
+        f"indefinite (lambda_min {worst:.3g}); floating point cannot tell which",
+    )
 
 
 def _worsen(ax: _Axis, status: str, reason: str) -> None:
@@ -2176,7 +2196,6 @@ class _Run:
     def _decide_exact(self, fr: _Freq) -> Certificate | None:
         """The frequency condition of exact rational SISO data, decided exactly from the sign
         structure of ``q`` (``H = 2 w q(w^2) / |D(jw)|^2``, so ``sign H = sign q`` off the poles)."""
-        from flint import fmpq
 
         assert self.exact is not None
         try:
@@ -2210,7 +2229,7 @@ class _Run:
             roots = sorted(f["roots"])
             pts = ([roots[0] / 2] if roots else [1.0]) + [math.sqrt(a * b) for a, b in zip(roots, roots[1:])]
             pts += [2 * roots[-1]] if roots else []
-            w = next((p for p in pts if q(fmpq(*Fraction(p).as_integer_ratio()) ** 2) < 0), pts[-1])
+            w = next((p for p in pts if q(to_fmpq(p) ** 2) < 0), pts[-1])
             lam, _, vec = self.recheck(w)
             self.witness.update({"omega": w, "lambda_min": lam, "eigenvector": _ro(vec, complex)})
             self.checks.append(

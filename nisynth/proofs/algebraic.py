@@ -23,6 +23,8 @@ from fractions import Fraction
 import mpmath
 import sympy as sp
 
+from ..poly import fraction, routh_column
+
 __all__ = [
     "AlgebraicReal",
     "real_roots",
@@ -41,7 +43,8 @@ __all__ = [
 _MAX_REFINE = 400
 
 
-def _prim(p: sp.Poly) -> sp.Poly:
+def primitive_zz(p: sp.Poly) -> sp.Poly:
+    """The primitive integer polynomial of ``p`` with a positive leading coefficient (over ZZ)."""
     p = sp.Poly(p, p.gen, domain="QQ")
     _, pp = p.clear_denoms()
     pp = pp.primitive()[1]
@@ -71,13 +74,30 @@ class AlgebraicReal:
         return self.poly.degree() == 1
 
     def rational(self) -> Fraction | None:
+        """The number as a ``Fraction`` when it is rational (``poly`` of degree 1), else ``None``.
+
+        Returns
+        -------
+        Fraction or None
+        """
         if not self.is_rational:
             return None
         a, b = (int(c) for c in self.poly.all_coeffs())
         return Fraction(-b, a)
 
     def refine(self, eps: Fraction | float) -> AlgebraicReal:
-        """A copy with interval width at most ``eps``."""
+        """A copy with interval width at most ``eps``.
+
+        Parameters
+        ----------
+        eps : Fraction or float
+            Largest width of the isolating interval (converted exactly to a rational).
+
+        Returns
+        -------
+        AlgebraicReal
+            ``self`` when the interval is already that narrow; a point interval for a rational.
+        """
         if self.lo == self.hi or self.hi - self.lo <= Fraction(eps):
             return self
         q = self.rational()
@@ -93,14 +113,47 @@ class AlgebraicReal:
         return float((r.lo + r.hi) / 2)
 
     def digits(self, n: int = 10) -> str:
-        """Decimal value with ``n`` significant digits (interval refined below the last digit)."""
+        """Decimal value with ``n`` significant digits (interval refined below the last digit).
+
+        Parameters
+        ----------
+        n : int
+            Number of significant digits.
+
+        Returns
+        -------
+        str
+        """
         r = self.refine(Fraction(1, 10 ** (n + 3)) * max(1, abs(int(self.lo))))
         return mpmath.nstr(mpmath.mpf(r.lo.numerator) / r.lo.denominator, n)
 
     def poly_str(self, var: str = "x") -> str:
+        """The defining polynomial as text, e.g. ``"x**2 - 2"``.
+
+        Parameters
+        ----------
+        var : str
+            Name of the polynomial's variable.
+
+        Returns
+        -------
+        str
+        """
         return str(sp.Poly(self.poly.as_expr(), self.poly.gen).as_expr().subs(self.poly.gen, sp.Symbol(var)))
 
     def to_dict(self, var: str = "x") -> dict:
+        """JSON-ready dictionary: ``polynomial`` (text), ``interval`` (``[lo, hi]`` as strings) and
+        ``value`` (float).
+
+        Parameters
+        ----------
+        var : str
+            Name of the polynomial's variable.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "polynomial": self.poly_str(var),
             "interval": [str(self.lo), str(self.hi)],
@@ -108,6 +161,17 @@ class AlgebraicReal:
         }
 
     def latex(self, var: str = "x") -> str:
+        """LaTeX (math mode, no ``$``): "root of p(var) = 0 in [lo, hi]".
+
+        Parameters
+        ----------
+        var : str
+            Name of the polynomial's variable.
+
+        Returns
+        -------
+        str
+        """
         v = sp.Symbol(var)
         return (
             rf"\text{{root of }} {sp.latex(self.poly.as_expr().subs(self.poly.gen, v))} = 0 "
@@ -132,7 +196,7 @@ def real_roots(p: sp.Poly) -> list[tuple[AlgebraicReal, int]]:
     out: list[tuple[AlgebraicReal, int]] = []
     _, factors = p.factor_list()
     for f, mult in factors:
-        fp = _prim(f)
+        fp = primitive_zz(f)
         for (a, b), _m in fp.intervals():
             out.append(
                 (
@@ -237,7 +301,7 @@ def identify(
     Returns the number (with the irreducible factor as its polynomial) and the bits used.
     """
     _, factors = sp.Poly(target, target.gen, domain="QQ").factor_list()
-    prims = [_prim(f) for f, _ in factors]
+    prims = [primitive_zz(f) for f, _ in factors]
     for level in range(1, 60):
         bits = 53 + 16 * level
         lo, hi = enclose(level, bits)
@@ -290,21 +354,11 @@ def rhp_count(p: sp.Poly) -> tuple[int | None, list]:
     zero in the first column: roots on or symmetric about the imaginary axis), in which case
     use :func:`root_balls`.
     """
-    c = [Fraction(int(sp.Rational(v).p), int(sp.Rational(v).q)) for v in p.all_coeffs()]
+    c = [fraction(v) for v in p.all_coeffs()]
     n = len(c) - 1
     if n <= 0:
         return 0, c[:1]
-    r0, r1 = c[0::2], c[1::2]
-    width = len(r0)
-    r1 = r1 + [Fraction(0)] * (width - len(r1))
-    rows = [r0, r1]
-    for _ in range(n - 1):
-        a, b = rows[-2], rows[-1]
-        if b[0] == 0:
-            return None, [row[0] for row in rows]
-        new = [(b[0] * a[i + 1] - a[0] * b[i + 1]) / b[0] for i in range(width - 1)] + [Fraction(0)]
-        rows.append(new)
-    first = [row[0] for row in rows]
+    first = routh_column(c)
     if any(v == 0 for v in first):
         return None, first
     changes = sum(1 for u, v in zip(first, first[1:]) if (u > 0) != (v > 0))

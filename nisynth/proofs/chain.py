@@ -20,6 +20,18 @@ def prove_problem(problem: Any) -> list[Proof]:
     ``L_M``), ``lemma1``, ``lemma2``, ``lemma3``, ``theorem2``, ``lemma4`` (homogeneous gains
     ``k_i = k``, with ``k`` the problem's operating gain or ``k*/2``) and ``findings`` (a)-(e);
     without one only ``findings`` (c).
+
+    Parameters
+    ----------
+    problem : Problem or object
+        A loaded problem (:func:`nisynth.load_problem`), or any object with a ``controller``
+        and optional ``network`` and ``analysis`` (whose ``k`` or ``k_fraction`` sets the
+        operating gain) attributes.
+
+    Returns
+    -------
+    list of Proof
+        One proof per claim, in the order above.
     """
     C = problem.controller
     net = getattr(problem, "network", None)

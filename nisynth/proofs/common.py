@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 import sympy as sp
 
+from ..poly import count_positive_roots
 from .algebraic import AlgebraicReal
 from .inputs import RationalTF, S
 from .loop import K_SYM
@@ -76,7 +75,7 @@ def eigs_positive_step(L: sp.Matrix) -> tuple[Step, list]:
     """All eigenvalues of the symmetric L_M are positive: Sturm count of p_L on (0, inf)."""
     p, roots = spectrum(L)
     n_real = p.count_roots()
-    n_pos = p.count_roots(0, None) - (1 if p.eval(0) == 0 else 0)
+    n_pos = count_positive_roots(p)
     mult = sum(m for _, m in roots)
     ok = n_pos == n_real and mult == L.rows and p.eval(0) != 0
     txt = ", ".join(f"{fmt_alg(a, 'y')}" + (f" (x{m})" if m > 1 else "") for a, m in roots)
@@ -140,8 +139,3 @@ def decouple_step(tf: RationalTF, L: sp.Matrix, sign: int = 1) -> Step:
         ),
         obj=(lhs, rhs),
     )
-
-
-def frac(q) -> Fraction:
-    q = sp.Rational(q)
-    return Fraction(int(q.p), int(q.q))

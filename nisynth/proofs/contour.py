@@ -446,7 +446,25 @@ def _ratpair(k: Any) -> tuple[int, int]:
 
 
 def kstar_of(C: Any, L_M: Any) -> AlgebraicReal | None:
-    """Exact k* (``None`` when infinite)."""
+    """Exact k*, the stability limit of the loop ``L_M ⊗ k C(s)/s``: the gain margin of
+    ``C(s)/s`` divided by ``lambda_max(L_M)``, as an algebraic number.
+
+    Parameters
+    ----------
+    C : object
+        SISO controller: a ``(num, den)`` pair of coefficient lists (highest power first), a
+        sympy rational function of ``s``, or a nisynth / python-control model (converted
+        exactly).
+    L_M : Network or array_like
+        A :class:`nisynth.Network` (its ``LM``) or the matrix ``L_M`` itself (converted
+        exactly to rationals).
+
+    Returns
+    -------
+    AlgebraicReal or None
+        k*; ``None`` when it is infinite (no finite gain margin), or when ``L_M`` is not
+        symmetric with a positive largest eigenvalue.
+    """
     tf = as_rational_tf(C, "C")
     L, _ = as_lm(L_M)
     return loop_facts(tf, L).kstar

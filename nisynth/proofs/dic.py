@@ -20,6 +20,7 @@ from typing import Any
 
 import sympy as sp
 
+from ..poly import fraction
 from .algebraic import compare, compare_q, from_rational, real_roots, rhp_count, root_balls
 from .common import fmt_alg
 from .contour import loop_facts
@@ -141,10 +142,10 @@ def prove_lemma4(L_M: Any, K: Any, C: Any = None) -> Proof:
         else None
     )
     if bound_poly is not None:
-        from .algebraic import AlgebraicReal, _prim
+        from .algebraic import AlgebraicReal, primitive_zz
 
-        bp = _prim(bound_poly)
-        bound = AlgebraicReal(bp, _f(kmax) * lam_max.lo, _f(kmax) * lam_max.hi)
+        bp = primitive_zz(bound_poly)
+        bound = AlgebraicReal(bp, fraction(kmax) * lam_max.lo, fraction(kmax) * lam_max.hi)
         cmp = compare(mu_max, bound)
     else:
         bound, cmp = from_rational(0), compare(mu_max, from_rational(0))
@@ -209,7 +210,7 @@ def prove_lemma4(L_M: Any, K: Any, C: Any = None) -> Proof:
             )
         )
     else:
-        in_box = all(k > 0 for k in ks) and compare_q(lf.kstar, _f(kmax)) > 0
+        in_box = all(k > 0 for k in ks) and compare_q(lf.kstar, fraction(kmax)) > 0
         steps.append(
             Step(
                 "sufficient condition of Lemma 4: 0 < k_i < k* for all i",
@@ -257,11 +258,6 @@ def prove_lemma4(L_M: Any, K: Any, C: Any = None) -> Proof:
         )
     )
     return make_proof("lemma4", _STMT4, steps, data, _NOTES4)
-
-
-def _f(q: sp.Rational) -> Fraction:
-    q = sp.Rational(q)
-    return Fraction(int(q.p), int(q.q))
 
 
 _STMT4 = (

@@ -19,6 +19,7 @@ from fractions import Fraction
 
 import sympy as sp
 
+from ..poly import even_odd_sympy
 from .algebraic import AlgebraicReal, compare, enclose_ratio, identify, real_roots, sign_at
 from .inputs import RationalTF, S, W, X
 
@@ -53,22 +54,11 @@ class FrequencyPolys:
         return sp.expand(P - (self.r.as_expr().subs(X, W**2) - sp.I * W * self.q.as_expr().subs(X, W**2)))
 
 
-def _even_odd(p: sp.Poly) -> tuple[sp.Poly, sp.Poly]:
-    """``p(jw) = E(x) + j w O(x)`` with ``x = w^2``."""
-    coeffs = list(reversed(p.all_coeffs()))  # ascending
-    E = sum((c * (-1) ** (k // 2) * X ** (k // 2) for k, c in enumerate(coeffs) if k % 2 == 0), sp.Integer(0))
-    O = sum(
-        (c * (-1) ** ((k - 1) // 2) * X ** ((k - 1) // 2) for k, c in enumerate(coeffs) if k % 2 == 1),
-        sp.Integer(0),
-    )
-    return sp.Poly(E, X, domain="QQ"), sp.Poly(O, X, domain="QQ")
-
-
 def frequency_polys(tf: RationalTF) -> FrequencyPolys:
     """Exact ``r, q, d`` of ``tf``."""
     Dm = sp.Poly(tf.den.as_expr().subs(S, -S), S, domain="QQ")
-    E, O = _even_odd(tf.num * Dm)
-    dE, _ = _even_odd(tf.den * Dm)
+    E, O = even_odd_sympy(tf.num * Dm, X)
+    dE, _ = even_odd_sympy(tf.den * Dm, X)
     return FrequencyPolys(E, -O, dE)
 
 

@@ -88,6 +88,12 @@ class Step:
         return self.verdict == "holds"
 
     def to_dict(self) -> dict:
+        """JSON-ready dictionary of the step (every field but ``obj``; evidence made JSON-ready).
+
+        Returns
+        -------
+        dict
+        """
         return {
             "statement": self.statement,
             "expression": self.expression,
@@ -150,7 +156,22 @@ class Proof:
         return self.steps[self.counterexample["step"]]
 
     def step(self, text: str) -> Step:
-        """The first step whose statement contains ``text`` (case-insensitive)."""
+        """The first step whose statement contains ``text`` (case-insensitive).
+
+        Parameters
+        ----------
+        text : str
+            A fragment of the step's statement.
+
+        Returns
+        -------
+        Step
+
+        Raises
+        ------
+        KeyError
+            If no step mentions ``text``.
+        """
         for s in self.steps:
             if text.lower() in s.statement.lower():
                 return s
@@ -185,8 +206,15 @@ class Proof:
     def to_latex(self, mathjax: bool = True) -> str:
         """LaTeX: a display-math ``array`` (``$$ ... $$``).
 
-        ``mathjax=True`` (notebooks) keeps plain text readable under MathJax, which shows
-        ``\\text{...}`` literally; ``mathjax=False`` escapes text for a LaTeX document.
+        Parameters
+        ----------
+        mathjax : bool
+            ``True`` (notebooks) keeps plain text readable under MathJax, which shows
+            ``\\text{...}`` literally; ``False`` escapes text for a LaTeX document.
+
+        Returns
+        -------
+        str
         """
         sym = {"holds": r"\checkmark", "fails": r"\times", "inconclusive": "?"}
 
@@ -244,6 +272,17 @@ class Proof:
         }
 
     def to_json(self, **kw: Any) -> str:
+        """The proof as a JSON string (:meth:`to_dict` through ``json.dumps``).
+
+        Parameters
+        ----------
+        **kw
+            Keyword arguments passed on to ``json.dumps`` (``indent``, ``sort_keys``, ...).
+
+        Returns
+        -------
+        str
+        """
         return json.dumps(self.to_dict(), **kw)
 
 

@@ -75,8 +75,9 @@ def prove(claim: str, **data: Any) -> Proof:
     Parameters
     ----------
     claim : str
-        One of :data:`CLAIMS` (``"kronecker-eigenvalues"``, ``"sni"``, ``"lemma1"``, ``"lemma2"``,
-        ``"lemma3"``, ``"theorem2"``, ``"remark1"``, ``"lemma4"``, ``"findings"``, ``"finding-a"`` ...).
+        One of :data:`nisynth.proofs.CLAIMS` (``"kronecker-eigenvalues"``, ``"sni"``, ``"lemma1"``,
+        ``"lemma2"``, ``"lemma3"``, ``"theorem2"``, ``"remark1"``, ``"lemma4"``, ``"findings"``,
+        ``"finding-a"`` ...).
     **data
         Rational matrices (lists of ints / Fractions / sympy Rationals; floats are converted
         exactly and flagged), transfer functions as ``(num, den)`` coefficient lists, sympy

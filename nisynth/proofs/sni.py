@@ -14,6 +14,7 @@ from typing import Any
 
 import sympy as sp
 
+from ..poly import count_positive_roots
 from .algebraic import rhp_count
 from .inputs import RationalTF
 from .loop import frequency_polys
@@ -87,7 +88,7 @@ def sni_crosscheck_step(tf: RationalTF, name: str = "G") -> Step:
         qt = q
         while qt.eval(0) == 0 and not qt.is_zero:
             qt = sp.Poly(sp.cancel(qt.as_expr() / qt.gen), qt.gen)
-        pos = qt.count_roots(0, None) - (1 if qt.eval(0) == 0 else 0)
+        pos = count_positive_roots(qt)
         q0 = qt.eval(0)
     stable = n_rhp == 0 and tf.den.eval(0) != 0 and _no_axis_roots(tf.den)
     ok = stable and pos == 0 and q0 > 0 and tf.num.degree() <= tf.den.degree()
@@ -103,8 +104,9 @@ def sni_crosscheck_step(tf: RationalTF, name: str = "G") -> Step:
 
 
 def _no_axis_roots(D: sp.Poly) -> bool:
-    from .loop import _even_odd
+    from ..poly import even_odd_sympy
+    from .inputs import X
 
-    E, O = _even_odd(D)
+    E, O = even_odd_sympy(D, X)
     g = sp.gcd(E, O)
     return g.degree() == 0 or g.count_roots(0, None) == 0

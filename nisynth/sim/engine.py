@@ -73,7 +73,23 @@ def _initial_state(scn: Scenario) -> SimState:
 def predicted_lag(cfg: Config, scn: Scenario, v: np.ndarray) -> np.ndarray | None:
     """Closed-form steady error for a target moving at ``v`` (docs/theory.md §7.7):
     ``eps_ss = -(L_M^{-1} K^{-1} 1) (x) C(0)^{-1} v`` for the active members (M x 2, NaN for
-    others); ``None`` when it does not apply (frozen agents, zero gains, C(0) singular)."""
+    others); ``None`` when it does not apply (frozen agents, zero gains, C(0) singular).
+
+    Parameters
+    ----------
+    cfg : nisynth.sim.events.Config
+        The engines' run-time configuration (network, members, statuses, per-agent gains).
+    scn : Scenario
+        The scenario (its controller gives ``C(0)``; its ``M`` the number of agents).
+    v : numpy.ndarray
+        The target velocity, shape ``(2,)``.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        The predicted steady error per agent, shape ``(M, 2)`` (NaN rows for non-members), or
+        ``None``.
+    """
     mem = cfg.members
     if not mem or any(cfg.status[g] != ACTIVE for g in mem) or np.any(cfg.k[mem] <= 0):
         return None
@@ -95,8 +111,21 @@ def predicted_lag(cfg: Config, scn: Scenario, v: np.ndarray) -> np.ndarray | Non
 def closed_loop_matrix(scenario: Any, *, after_events: bool = False) -> ClosedLoop:
     """Continuous-time closed loop of a scenario's configuration (for cross-checks with the
     analysis layer): the initial one, or with ``after_events=True`` the one after every event
-    (new shapes keep the agents' order). Returns a :class:`nisynth.sim.linear.ClosedLoop`
-    whose ``A`` (sparse) has the eigenvalues of the networked loop (docs/theory.md §7.2)."""
+    (new shapes keep the agents' order).
+
+    Parameters
+    ----------
+    scenario : Scenario or object with a ``.scenario``
+        The scenario, or a problem that carries one.
+    after_events : bool, default False
+        Apply every event of the timeline first (the configuration at the end of the run).
+
+    Returns
+    -------
+    nisynth.sim.linear.ClosedLoop
+        The closed loop in error coordinates; its ``A`` (sparse) has the eigenvalues of the
+        networked loop (docs/theory.md §7.2).
+    """
     scn = _scenario_of(scenario)
     cfg = initial_config(scn)
     if after_events:

@@ -102,7 +102,48 @@ _ARRAY_FIELDS = (
 
 @dataclass(frozen=True)
 class SimMetrics:
-    """Scalar and per-phase figures of a run (see the module docstring)."""
+    """Scalar and per-phase figures of a run.
+
+    Errors are taken over the agents that are active at each instant; frozen and removed robots
+    still count as obstacles for the distances.
+
+    Attributes
+    ----------
+    tolerance : float
+        Settling tolerance (m): ``max(0.02 * E0, 0.02)`` with ``E0`` the largest initial error,
+        unless given explicitly.
+    settling_time : float or None
+        Settling time of the first phase (``None`` if it never settles).
+    peak_error : float
+        ``max_t,i |eps_i|`` (m).
+    phases : tuple of dict
+        One dict per constant-velocity piece of the target: ``t0``, ``t1``, ``velocity``,
+        ``steady_error`` (mean error over the last 10 % of the phase, per agent),
+        ``steady_max``, ``settling_time`` (the first time after which every error stays within
+        ``tolerance`` of its steady value; ``None`` if never), and the closed-form prediction
+        ``predicted``, ``predicted_max``, ``prediction_error`` (``None`` when it does not
+        apply; docs/theory.md §7.7).
+    min_distance : float
+        Smallest distance between the robots' controlled points (look-ahead points of
+        unicycles); a sampled estimate for large runs.
+    min_body_distance : float
+        Smallest distance between robot centres.
+    control_effort : float
+        ``int sum_i |u_i|^2 dt`` (trapezoid rule).
+    verdict : {"stable", "marginal", "unstable"}
+        From the final configuration's spectral abscissa and the trajectory check.
+    spectral_abscissa : float
+        Closed-loop spectral abscissa of the final configuration (``nan`` if not computed).
+    abscissa_method : str
+        How it was computed (``"not computed"`` if it was not).
+    diverging : bool
+        The run was stopped at the divergence bound, or ``error_growth > 10``.
+    error_growth : float
+        Largest error over the last 10 % of the run divided by the largest over its first half
+        (at least the initial error and the tolerance).
+    reasons : tuple of str
+        Why the verdict is not a plain "stable" (empty otherwise).
+    """
 
     tolerance: float
     settling_time: float | None
@@ -119,6 +160,12 @@ class SimMetrics:
     reasons: tuple = ()
 
     def to_dict(self) -> dict:
+        """The metrics as a JSON-ready dict (one key per attribute; arrays as lists).
+
+        Returns
+        -------
+        dict
+        """
         return to_jsonable({k: getattr(self, k) for k in self.__dataclass_fields__})
 
 
@@ -144,7 +191,7 @@ class SimResult:
     errors : (T, M, 2)
         Formation errors ``eps_i = y_i - h_i - r`` (NaN once an agent has left the formation).
         Derived from ``positions``, the offsets in force and ``references`` on first access
-        (the engines pass a :class:`Lazy`); the values are those of the eager definition.
+        (the engines pass a ``Lazy``); the values are those of the eager definition.
     references : (T, 2)
     status : (T, M) int8
         0 active, 1 frozen (hardware fault), 2 removed (derived on first access, like
@@ -154,8 +201,19 @@ class SimResult:
         ``time, kind, agent, detail, warnings`` (+ ``repair``).
     metrics : SimMetrics
     engine : str
+        The engine used: ``"exact"`` or ``"sampled"``.
     notes : tuple of str
     qp_failures : tuple of dict
+    segments : tuple of dict
+        One dict per piece of constant configuration: ``t0``, ``t1``, ``members`` (number of
+        agents in the network), ``spectral_abscissa``, ``frozen`` (agent indices) and
+        ``offsets``.
+    edges_initial, edges_final : tuple of (int, int)
+        The network's edges (agent labels) at the start and at the end of the run.
+    name : str
+        The scenario's name.
+    offsets_initial : (M, 2) or None
+        The formation offsets at the start of the run.
     """
 
     t: np.ndarray
@@ -221,7 +279,20 @@ class SimResult:
         return self.metrics.verdict == "stable"
 
     def to_dict(self, max_samples: int = 500) -> dict:
-        """JSON-ready dict; time series decimated to at most ``max_samples`` samples."""
+        """JSON-ready dict; time series decimated to at most ``max_samples`` samples.
+
+        Parameters
+        ----------
+        max_samples : int, default 500
+            Largest number of samples kept per time series (every ``ceil(T / max_samples)``-th
+            sample).
+
+        Returns
+        -------
+        dict
+            ``name``, ``engine``, ``M``, ``samples``, ``decimation``, ``metrics``, ``events``,
+            ``notes``, ``qp_failures``, ``segments`` and the decimated ``series``.
+        """
         T = len(self.t)
         step = max(1, math.ceil(T / max_samples))
         sl = slice(0, T, step)
@@ -250,6 +321,14 @@ class SimResult:
         )
 
     def explain(self) -> str:
+        """A plain-text summary: stability, tolerance, settling, errors, distances, effort, each
+        phase and each event.
+
+        Returns
+        -------
+        str
+            Several lines of text.
+        """
         m = self.metrics
         title = f"Simulation {self.name}" if self.name else "Simulation"
         lines = [

@@ -200,6 +200,19 @@ class Reference:
         return ps[q] + vs[q] * (tt - ts[q])[..., None]
 
     def velocity_at(self, t: Any) -> np.ndarray:
+        """The target velocity ``dr/dt`` at time ``t`` (that of the piece containing ``t``; the
+        right-hand value at a breakpoint).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time(s) in seconds.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(..., 2)``: ``(2,)`` for a scalar ``t``.
+        """
         tt = np.asarray(t, float)
         ts, _, vs = self.breakpoints()
         q = np.clip(np.searchsorted(ts, tt, side="right") - 1, 0, len(ts) - 1)
@@ -233,7 +246,7 @@ class Event:
     fault : {"hardware", "communication"}
         ``"hardware"``: the robot freezes (own velocity zero, ``k_i = 0``) but its neighbours
         still see its position (Lemma 4). ``"communication"``: it vanishes from the graph
-        (:meth:`Network.without`) and stops.
+        (:meth:`nisynth.Network.without`) and stops.
     reconfigure_after : float or None
         Delay (s) after which the lost agent is removed from the network, the others take the
         new shape, and Assumption 1 is re-checked (repaired with a logged warning if broken).
@@ -283,6 +296,15 @@ class UnicycleParams:
     (the paper's Fig. 7(a); its exact figures are not given in the paper): wheel base
     ``b = 0.08 m``, look-ahead distance ``ell = 0.05 m`` ahead of the axle, maximum wheel speed
     ``0.3 m/s``.
+
+    Attributes
+    ----------
+    wheel_base : float, default 0.08
+        Distance ``b`` between the wheels (m), > 0.
+    lookahead : float, default 0.05
+        Distance ``ell`` of the controlled (look-ahead) point ahead of the axle centre (m), > 0.
+    max_wheel_speed : float, default 0.3
+        Wheel speed limit (m/s), > 0; commands are saturated to it.
     """
 
     wheel_base: float = 0.08
@@ -336,7 +358,7 @@ class Scenario:
     safe_radius : float
         Safe-zone radius (m), 0.1 m in the paper.
     repulsion_speed : float
-        Peak repulsive speed (m/s) of the safe-zone term (see :mod:`nisynth.sim.collision`).
+        Peak repulsive speed (m/s) of the safe-zone term (see ``nisynth.sim.collision``).
     cbf_gamma : float
         Class-K gain (1/s) of the barrier-function filter.
     sign : {-1, +1}
@@ -497,6 +519,23 @@ class Scenario:
         )
 
     def with_overrides(self, **overrides: Any) -> Scenario:
+        """A copy of the scenario with some fields replaced (``dataclasses.replace``; the copy is
+        validated again).
+
+        Parameters
+        ----------
+        **overrides
+            Field names and their new values, e.g. ``k=2.0``, ``t_final=100``.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ArgumentError
+            An override names no field of :class:`nisynth.Scenario`.
+        """
         try:
             return replace(self, **overrides)
         except TypeError as exc:
@@ -624,7 +663,7 @@ def _check_events(
         lost[ev.agent] = n
 
 
-def _random_layout(M: int, arena: np.ndarray, sep: float, rng: np.random.Generator) -> np.ndarray:
+def random_layout(M: int, arena: np.ndarray, sep: float, rng: np.random.Generator) -> np.ndarray:
     """Uniform positions in the arena, rejecting points closer than ``sep`` (up to 200 tries
     per agent, then accepting the best)."""
     pts: list[np.ndarray] = []
@@ -680,6 +719,25 @@ def scenario_from_dict(
 
     With ``validate_only=True`` every value is checked but nothing costly is built (no random
     initial layout, no k* for the default gain) and ``None`` is returned.
+
+    Parameters
+    ----------
+    doc : Mapping
+        The parsed TOML document (its ``formation``, ``reference``, ``agents``, ``events`` and
+        ``simulation`` tables are read).
+    controller : system-like
+        ``C(s)`` (anything :func:`nisynth.as_system` accepts): SISO or 2 x 2.
+    network : Network
+        The communication graph; fixes the number of agents ``M``.
+    file : str, optional
+        File name quoted in the error messages.
+    validate_only : bool, default False
+        Check every value without building the scenario.
+
+    Returns
+    -------
+    Scenario or None
+        The scenario, or ``None`` with ``validate_only=True``.
 
     Raises
     ------
@@ -782,7 +840,7 @@ def scenario_from_dict(
                 "arena",
             )
         sep = _num(at.get("min_separation", 0.2), ae, "min_separation", nonneg=True)
-        positions = None if validate_only else _random_layout(M, arena, sep, rng)
+        positions = None if validate_only else random_layout(M, arena, sep, rng)
     if "headings" in at:
         h = at["headings"]
         try:

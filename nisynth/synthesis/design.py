@@ -62,6 +62,26 @@ class DiscreteController:
     """``C(z)`` at a sample time, its difference equation and its self-checks.
 
     ``a[0] y[n] = sum_i b[i] u[n-i] - sum_{i>=1} a[i] y[n-i]`` (``a[0] = 1``).
+
+    Made by :meth:`nisynth.Design.discretize`.
+
+    Attributes
+    ----------
+    b, a : numpy.ndarray
+        Numerator and denominator coefficients of ``C(z)`` in powers of ``z^-1``, normalised
+        so that ``a[0] = 1`` (read-only).
+    dt : float
+        Sample time (s).
+    method : str
+        ``"zoh"`` or ``"tustin"`` (as requested).
+    max_rel_error : float
+        Largest relative error ``|C_d(e^{jwT}) - C(jw)| / |C(jw)|`` over the band.
+    error_band : (float, float)
+        The band ``[w_lo, 0.01 pi/T]`` (rad/s) of that check.
+    closed_loop_radius : float
+        Largest spectral radius of the sampled closed loop over the modes ``k lambda_i``.
+    closed_loop_stable : bool
+        ``closed_loop_radius < 1``.
     """
 
     b: np.ndarray
@@ -74,11 +94,24 @@ class DiscreteController:
     closed_loop_stable: bool
 
     def difference_equation(self) -> str:
+        """The difference equation ``y[n] = ... u[n-i] ... y[n-i]`` as text (10 significant digits).
+
+        Returns
+        -------
+        str
+        """
         terms = [f"{c:+.10g} u[n-{i}]" if i else f"{c:+.10g} u[n]" for i, c in enumerate(self.b)]
         terms += [f"{-c:+.10g} y[n-{i}]" for i, c in enumerate(self.a) if i > 0]
         return "y[n] = " + " ".join(terms)
 
     def to_dict(self) -> dict:
+        """The discrete controller as a JSON-ready dict (every attribute and the difference
+        equation).
+
+        Returns
+        -------
+        dict
+        """
         return to_jsonable(
             {
                 "b": self.b,
@@ -185,6 +218,24 @@ class Design:
         mode: agents ``1/s`` discretized exactly (ZOH, ``x+ = x + T u``), the controller's DT state
         space, loop gain ``k lambda_i``; spectral radius of the closed-loop matrix < 1, at the
         operating gain (default ``k_op``).
+
+        Parameters
+        ----------
+        dt : float
+            Sample time (s), > 0.
+        method : {"tustin", "zoh"}, default "tustin"
+            Discretization method (``"bilinear"`` is accepted for ``"tustin"``).
+        k : float, optional
+            Gain of the closed-loop check; default the design's operating gain ``k_op``.
+
+        Returns
+        -------
+        DiscreteController
+
+        Raises
+        ------
+        ArgumentError
+            A bad ``dt`` or ``method``, or the design has no controller.
         """
         import scipy.signal as ssig
 
@@ -224,6 +275,13 @@ class Design:
         )
 
     def to_dict(self) -> dict:
+        """The design as a JSON-ready dict: status, reason, objective, the controller's
+        coefficients, poles and zeros, and every certificate, analysis and history entry.
+
+        Returns
+        -------
+        dict
+        """
         d: dict[str, Any] = {
             "status": self.status,
             "reason": self.reason,
@@ -260,9 +318,28 @@ class Design:
         return to_jsonable(d)
 
     def to_json(self, **kw: Any) -> str:
+        """The design as a JSON string (:meth:`to_dict` through ``json.dumps``).
+
+        Parameters
+        ----------
+        **kw
+            Keyword arguments passed on to ``json.dumps`` (e.g. ``indent=2``).
+
+        Returns
+        -------
+        str
+        """
         return json.dumps(self.to_dict(), **kw)
 
     def explain(self) -> str:
+        """A plain-text summary: status and reason, the controller, its certificates, k*,
+        strictness, margins, robustness, NI margin, losses and simulation.
+
+        Returns
+        -------
+        str
+            Several lines of text.
+        """
         lines = [f"synthesis: {self.status} — {self.reason}"]
         if self.controller is None:
             return "\n".join(lines)

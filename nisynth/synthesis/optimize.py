@@ -58,7 +58,8 @@ from typing import Any
 import numpy as np
 
 from ..analysis.kstar import scalar_stable_set
-from .parametrize import Parametrization, peval, polymul, polys_qdr
+from ..poly import frequency_polys_list, polymul, strip_leading_zeros
+from .parametrize import Parametrization, peval
 from .requirements import Requirements, strictness
 
 __all__ = ["StartResult", "optimize_start", "scalar_gm", "optimize_derivative_free", "sos_numerator"]
@@ -96,17 +97,10 @@ def scalar_gm(num: list, den: list, member: tuple) -> tuple[float, float, list]:
     pn, pd = member
     n = polymul([Fraction(float(c)) for c in num], list(pn))
     d = polymul([Fraction(float(c)) for c in den], list(pd))
-    n = _strip(n)
+    n = strip_leading_zeros(n)
     S = scalar_stable_set(n, d)
     crit = [(g, w) for g, w, _, _ in S.critical if 0 < w < math.inf and g > 0]
     return S.gm, S.omega, crit
-
-
-def _strip(c: list) -> list:
-    i = 0
-    while i < len(c) - 1 and c[i] == 0:
-        i += 1
-    return c[i:]
 
 
 def _members(req: Requirements, rng_seed: int) -> tuple[list, list[str]]:
@@ -133,14 +127,14 @@ def _members(req: Requirements, rng_seed: int) -> tuple[list, list[str]]:
 
 
 def _strict_fun(par: Parametrization, num: list, den: list, x: Any, ws: float) -> Any:
-    q, d, _ = polys_qdr(num, den)
+    q, d, _ = frequency_polys_list(num, den)
     c0 = num[-1] / den[-1]
     return ws * peval(q, x) * (1 + x / ws**2) ** 2 / (c0 * peval(d, x))
 
 
 def _strict_inf(par: Parametrization, num: list, den: list, ws: float) -> Any | None:
     """Limit of the strictness function at x -> inf (None when it is +inf: relative degree 1)."""
-    q, d, _ = polys_qdr(num, den)
+    q, d, _ = frequency_polys_list(num, den)
     n = par.order
     if par.m > n - 2:
         return None
@@ -538,7 +532,7 @@ def sos_numerator(par: Parametrization, th: np.ndarray, floor: float, ws: float 
     n0 = float(num0[-1])
     v = cp.Variable(m)  # coefficients of s^m ... s^1; the constant n0 is fixed by C(0)
     num = [v[i] for i in range(m)] + [n0]
-    q, d, _ = polys_qdr(num, den)
+    q, d, _ = frequency_polys_list(num, den)
     p = [1.0, 2.0 / ws**2, 1.0 / ws**4]  # (1 + x/ws^2)^2, ascending
     qp: list = [0] * (len(q) + 2)
     for i, a in enumerate(q):

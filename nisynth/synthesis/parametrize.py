@@ -32,43 +32,12 @@ from typing import Any
 
 import numpy as np
 
+from ..poly import polymul
 from .requirements import Requirements, numden
 
-__all__ = ["Parametrization", "polymul", "even_odd", "peval", "polys_qdr"]
+__all__ = ["Parametrization", "peval"]
 
 _BIG = 1e4
-
-
-# ------------------------------------------------------------------ generic polynomial helpers
-def polymul(a: list, b: list) -> list:
-    """Product of two polynomials given highest power first (works on casadi expressions)."""
-    out: list = [0] * (len(a) + len(b) - 1)
-    for i, x in enumerate(a):
-        for j, y in enumerate(b):
-            out[i + j] = out[i + j] + x * y
-    return out
-
-
-def _add_asc(a: list, b: list) -> list:
-    n = max(len(a), len(b))
-    return [(a[i] if i < len(a) else 0) + (b[i] if i < len(b) else 0) for i in range(n)]
-
-
-def _mul_asc(a: list, b: list) -> list:
-    return list(reversed(polymul(list(reversed(a)), list(reversed(b)))))
-
-
-def even_odd(p: list) -> tuple[list, list]:
-    """``p(jw) = pe(x) + j w po(x)``, ``x = w^2``; p highest first, results ascending in x."""
-    asc = list(reversed(p))
-    pe: list = [0] * (len(asc) // 2 + 1)
-    po: list = [0] * (len(asc) // 2 + 1)
-    for k, c in enumerate(asc):
-        if k % 2 == 0:
-            pe[k // 2] = pe[k // 2] + c * (-1) ** (k // 2)
-        else:
-            po[(k - 1) // 2] = po[(k - 1) // 2] + c * (-1) ** ((k - 1) // 2)
-    return pe, po
 
 
 def peval(asc: list, x: Any) -> Any:
@@ -77,16 +46,6 @@ def peval(asc: list, x: Any) -> Any:
     for c in reversed(asc):
         acc = acc * x + c
     return acc
-
-
-def polys_qdr(num: list, den: list) -> tuple[list, list, list]:
-    """Ascending-in-x ``q, d, r`` with ``C(jw) = (r(x) - j w q(x)) / d(x)`` for ``C = num/den``."""
-    ne, no = even_odd(num)
-    de, do = even_odd(den)
-    q = _add_asc(_mul_asc(ne, do), [-c for c in _mul_asc(no, de)])
-    d = _add_asc(_mul_asc(de, de), [0.0] + _mul_asc(do, do))
-    r = _add_asc(_mul_asc(ne, de), [0.0] + _mul_asc(no, do))
-    return q, d, r
 
 
 # ------------------------------------------------------------------------- parameterization

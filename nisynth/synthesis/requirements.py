@@ -39,6 +39,7 @@ import numpy as np
 from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, ProblemError
 from ..lti import as_system
+from ..poly import fmpq_poly_hi, frequency_polys_fmpq
 
 __all__ = [
     "Requirements",
@@ -104,7 +105,7 @@ class Requirements:
         Minimum damping ratio of the poles / zeros (real roots have damping 1). Zeros are always
         in the open left half plane.
     strictness_min : float
-        Floor on :func:`strictness` (> 0).
+        Floor on :func:`nisynth.synthesis.strictness` (> 0).
     strictness_omega : float
         Reference frequency ``w_s`` of the strictness measure (rad/s).
     objective : {"kstar", "robust_kstar", "ni_margin", "decay"}
@@ -183,6 +184,13 @@ class Requirements:
         return (self.network, *self.networks)
 
     def to_dict(self) -> dict:
+        """The requirements as a JSON-ready dict: the scalar settings, the number of networks
+        served and the ``repr`` of the uncertainty family.
+
+        Returns
+        -------
+        dict
+        """
         keys = (
             "order",
             "relative_degree",
@@ -214,9 +222,21 @@ class Requirements:
 # ================================================================================ strictness
 @dataclass(frozen=True)
 class Strictness:
-    """Value of the strictness measure (module docstring) and where it is attained.
+    """Value of the strictness measure and where it is attained (see
+    :func:`nisynth.synthesis.strictness`).
 
-    ``x`` is ``w^2`` at the minimiser (``math.inf``: the limit at infinity)."""
+    Attributes
+    ----------
+    value : float
+        ``sigma(C)``: a rigorous lower end of the enclosure of the minimum; negative (possibly
+        ``-inf``) when ``Im C(jw) > 0`` somewhere.
+    x : float
+        ``w^2`` at the minimiser (``math.inf``: the limit at infinity); ``omega`` is ``sqrt(x)``.
+    omega_ref : float
+        The reference frequency ``w_s`` (rad/s).
+    method : str
+        How the minimum was computed.
+    """
 
     value: float
     x: float
@@ -228,6 +248,12 @@ class Strictness:
         return math.sqrt(self.x) if math.isfinite(self.x) else math.inf
 
     def to_dict(self) -> dict:
+        """The measure as a JSON-ready dict (``value``, ``x``, ``omega``, ``omega_ref``, ``method``).
+
+        Returns
+        -------
+        dict
+        """
         return to_jsonable(
             {
                 "value": self.value,
@@ -239,20 +265,6 @@ class Strictness:
         )
 
 
-def _even_odd_fr(p: list[Fraction]) -> tuple[flint.fmpq_poly, flint.fmpq_poly]:
-    """``p(jw) = pe(w^2) + j w po(w^2)`` for p given highest power first."""
-    asc = list(reversed(p))
-    pe = [flint.fmpq(0)] * (len(asc) // 2 + 1)
-    po = [flint.fmpq(0)] * (len(asc) // 2 + 1)
-    for k, c in enumerate(asc):
-        cq = flint.fmpq(c.numerator, c.denominator)
-        if k % 2 == 0:
-            pe[k // 2] += cq * (-1) ** (k // 2)
-        else:
-            po[(k - 1) // 2] += cq * (-1) ** ((k - 1) // 2)
-    return flint.fmpq_poly(pe), flint.fmpq_poly(po)
-
-
 def _qd(C: Any) -> tuple[flint.fmpq_poly, flint.fmpq_poly, Fraction]:
     cs = as_system(C)
     if not cs.is_siso:
@@ -262,10 +274,7 @@ def _qd(C: Any) -> tuple[flint.fmpq_poly, flint.fmpq_poly, Fraction]:
     else:
         nf, df = numden(cs)
         num, den = [Fraction(float(c)) for c in nf], [Fraction(float(c)) for c in df]
-    ne, no = _even_odd_fr(num)
-    de, do = _even_odd_fr(den)
-    q = ne * do - no * de
-    d = de * de + flint.fmpq_poly([0, 1]) * do * do
+    q, d, _ = frequency_polys_fmpq(fmpq_poly_hi(num), fmpq_poly_hi(den))
     if d(0) == 0:
         raise ArgumentError("C has a pole at the origin: C(0) and the strictness are undefined")
     c0 = Fraction(num[-1]) / Fraction(den[-1])
@@ -367,7 +376,22 @@ def check_controller(req: Requirements, C: Any, *, rtol: float = 1e-6) -> list[s
     transfer function's polynomials; magnitudes and damping ratios are compared with a relative
     tolerance ``rtol`` (boundaries count as met); ``C(0)``, the high-frequency gain
     ``lim s^r C(s)`` and the relative degree are read from the coefficients; the strictness from
-    :func:`strictness`.
+    :func:`nisynth.synthesis.strictness`.
+
+    Parameters
+    ----------
+    req : Requirements
+        The requirements (order, relative degree, pole and zero regions, ``C(0)``, gain cap,
+        strictness floor).
+    C : model
+        SISO controller (any model :func:`nisynth.as_system` accepts).
+    rtol : float, default 1e-6
+        Relative tolerance of the comparisons.
+
+    Returns
+    -------
+    list of str
+        One message per violated requirement.
     """
     cs = as_system(C)
     num, den = numden(cs)
@@ -415,6 +439,16 @@ def ill_posed(req: Requirements) -> str | None:
     poles move out (``C -> C(0)``-like, less phase lag: ``C(0)/(tau s + 1)^2`` has
     ``GM = 2/(C(0) tau)``) unless the pole magnitudes are bounded above or the high-frequency
     gain is capped (``lim s^2 C = C(0)/tau^2``).
+
+    Parameters
+    ----------
+    req : Requirements
+        The requirements (only the ``kstar`` and ``robust_kstar`` objectives can be ill posed).
+
+    Returns
+    -------
+    str or None
+        The reason, naming the missing constraint.
     """
     if req.objective in ("kstar", "robust_kstar"):
         if not req.c0[0] > 0:
@@ -437,6 +471,16 @@ def structural_infeasibility(req: Requirements) -> str | None:
     coefficients are positive and ``Im C(jw) ~ +h/w^3 > 0`` at relative degree 3, worse above);
     ``C(0) > 0`` must be allowed (the design's Lemma 2 setting); ``single_agent_loss =
     "require"`` fails when some agent's removal breaks Assumption 1 (a network property).
+
+    Parameters
+    ----------
+    req : Requirements
+        The requirements.
+
+    Returns
+    -------
+    str or None
+        The reason, starting ``"infeasible because ..."``.
     """
     if req.relative_degree > 2:
         return (
@@ -507,6 +551,26 @@ def requirements_from_dict(
         networks = [{agents = 5, shape = "ring", pinning = {"0" = 1.0}}]   # extra networks
         uncertainty = {family = "actuator_lag", tau = [0.0, 0.2]}           # default: [uncertainty]
         n_members = 5   n_starts = 6   seed = 0
+
+    Parameters
+    ----------
+    table : dict
+        The ``[requirements]`` table.
+    file : str, optional
+        File name quoted in the errors and kept as ``source``.
+    network : Network
+        The problem's network (required: the network the controller must serve).
+    uncertainty : UncertaintyFamily, optional
+        The problem's ``[uncertainty]`` family, used unless the table has its own
+        ``uncertainty``.
+    reference : model, optional
+        The problem's ``[controller]`` (needed by ``strictness_min = "reference"``).
+    scenario : Scenario, optional
+        The problem's simulation scenario, used to verify the design.
+
+    Returns
+    -------
+    Requirements
 
     Raises
     ------
