@@ -212,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _dumps(payload: Any) -> str:
     """One JSON document: every value made JSON-ready first (arrays, fractions, non-finite floats)."""
-    from .certify.certificate import to_jsonable
+    from .results import to_jsonable
 
     return json.dumps(to_jsonable(payload), indent=2, allow_nan=False)
 

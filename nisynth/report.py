@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .certify.certificate import to_jsonable
+from .results import to_jsonable
 
 __all__ = ["run_report", "render_html"]
 

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from .certify import certify
-from .certify.certificate import to_jsonable
+from .results import to_jsonable
 
 __all__ = [
     "certify_stage",

@@ -17,10 +17,10 @@ import sympy as sp
 from truth import truth, truth_ss
 
 import nisynth as ni
-from nisynth.certify.certificate import to_jsonable
 from nisynth.certify.exact import certify_exact
 from nisynth.errors import ModelError, NonFiniteError
 from nisynth.lti import as_system, exact_siso
+from nisynth.results import to_jsonable
 
 PROPS = ("ni", "sni", "ssni", "lossless")
 S = sp.Symbol("s")

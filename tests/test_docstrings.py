@@ -48,6 +48,7 @@ PUBLIC_MODULES = (
     "nisynth.network",
     "nisynth.errors",
     "nisynth.problem",
+    "nisynth.results",
 )
 
 

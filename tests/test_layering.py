@@ -28,7 +28,14 @@ import pytest
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent / "nisynth"
 
 #: modules every stage may build on; they must never reach a stage package
-KERNEL = ("nisynth.errors", "nisynth.lti", "nisynth.freq", "nisynth.poly", "nisynth.network")
+KERNEL = (
+    "nisynth.errors",
+    "nisynth.lti",
+    "nisynth.freq",
+    "nisynth.poly",
+    "nisynth.network",
+    "nisynth.results",
+)
 
 #: the stage packages and modules: they build on the kernel, never the other way round
 STAGES = (

@@ -31,17 +31,17 @@ from typing import Any
 
 import numpy as np
 
-from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, ShapeError
 from ..lti import as_system
 from ..lti import readonly as _ro
+from ..results import Result, to_jsonable
 from .kstar import as_lm, closed_loop_matrices, loop_polynomials, scalar_stable_set
 
 __all__ = ["DICReport", "check_dic"]
 
 
 @dataclass(frozen=True)
-class DICReport:
+class DICReport(Result):
     """Outcome of :func:`check_dic`.
 
     Attributes

@@ -29,17 +29,17 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
-from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError
 from ..freq import ReturnRatio, freq_range, match_spectra, matrix_stability
 from ..lti import as_system
+from ..results import Result, to_jsonable
 from .loop_margins import fmt_value
 
 __all__ = ["HeteroMargins", "hetero_margins"]
 
 
 @dataclass(frozen=True)
-class HeteroMargins:
+class HeteroMargins(Result):
     """Margins of a heterogeneous formation loop at gain ``k`` (module docstring).
 
     Attributes
@@ -95,9 +95,6 @@ class HeteroMargins:
         ]
         lines += [f"  warning: {w}" for w in self.warnings]
         return "\n".join(lines)
-
-    def __str__(self) -> str:
-        return self.explain()
 
 
 def _unit_crossings(T: Any, k: float, wlo: float, whi: float, extra: np.ndarray) -> tuple[list, int]:

@@ -61,7 +61,6 @@ NI robustness
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -71,7 +70,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..certify import certify
-from ..certify.certificate import Check, to_jsonable
+from ..certify.certificate import Check
 from ..errors import ShapeError
 from ..freq import (
     certify_bracket,
@@ -83,6 +82,7 @@ from ..freq import (
 )
 from ..lti import LTISystem, as_system, freqresp
 from ..poly import polymul, strip_leading_zeros
+from ..results import Result, to_jsonable
 
 __all__ = ["FeedbackStability", "feedback_stability", "closed_loop", "GUARDIAN_MAX_STATES"]
 
@@ -108,7 +108,7 @@ THEOREMS = {
 
 # ============================================================================== result
 @dataclass(frozen=True)
-class FeedbackStability:
+class FeedbackStability(Result):
     """Internal stability of the positive-feedback loop ``u = C y``, ``y = G u``.
 
     Attributes
@@ -176,20 +176,6 @@ class FeedbackStability:
             }
         )
 
-    def to_json(self, **kw: Any) -> str:
-        """The report as a JSON string (:meth:`to_dict` through ``json.dumps``).
-
-        Parameters
-        ----------
-        **kw
-            Keyword arguments passed on to ``json.dumps`` (e.g. ``indent=2``).
-
-        Returns
-        -------
-        str
-        """
-        return json.dumps(self.to_dict(), **kw)
-
     def explain(self) -> str:
         """A readable account: verdict, theorem, alpha*, robustness, every check."""
         lines = [
@@ -210,9 +196,6 @@ class FeedbackStability:
         lines += [f"  lost: {x}" for x in self.lost]
         lines += [f"  warning: {w}" for w in self.warnings]
         return "\n".join(lines)
-
-    def __str__(self) -> str:
-        return self.explain()
 
     def _repr_html_(self) -> str:
         import html

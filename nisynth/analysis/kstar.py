@@ -50,7 +50,6 @@ import scipy.linalg as sla
 import scipy.signal as ssig
 import scipy.sparse as sp
 
-from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, AssumptionError, ModelError, NetworkError, ShapeError
 from ..freq import (
     ReturnRatio,
@@ -64,6 +63,7 @@ from ..freq import (
 from ..lti import LTISystem, as_system, freqresp
 from ..lti import readonly as _ro
 from ..poly import even_odd_fmpq, fmpq_poly_hi, fractions_hi, routh_column
+from ..results import Result, to_jsonable
 
 __all__ = [
     "KStar",
@@ -504,7 +504,7 @@ def _k_intervals(S: ScalarStableSet, lams: np.ndarray) -> tuple[tuple[float, flo
 
 # =================================================================================== result
 @dataclass(frozen=True)
-class KStar:
+class KStar(Result):
     """The critical gain k* and the stable gain set.
 
     Attributes

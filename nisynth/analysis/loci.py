@@ -32,10 +32,11 @@ import numpy as np
 import scipy.optimize as sopt
 import scipy.signal as ssig
 
-from ..certify.certificate import Check, to_jsonable
+from ..certify.certificate import Check
 from ..errors import ArgumentError, ModelError
 from ..lti import LTISystem, as_system, readonly
 from ..network import Network
+from ..results import Result, to_jsonable
 
 __all__ = ["eigenvalue_loci", "Loci", "LociMode", "RegionCheck"]
 
@@ -187,7 +188,7 @@ class LociMode:
 
 
 @dataclass(frozen=True)
-class RegionCheck:
+class RegionCheck(Result):
     """Outcome of :meth:`Loci.check_region` (paper, Lemma 3 Parts I-III).
 
     ``passed`` is ``True`` when every claim holds, ``False`` when one is violated (see
@@ -215,7 +216,7 @@ class RegionCheck:
 
 
 @dataclass(frozen=True)
-class Loci:
+class Loci(Result):
     """Eigenvalue loci of ``L_M (x) C(s) P(s)`` on the indented D-contour.
 
     Attributes

@@ -41,9 +41,9 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import brentq, minimize_scalar
 
-from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, ModelError, NotSquareError
 from ..lti import LTISystem, as_system, minreal, readonly
+from ..results import Result, to_jsonable
 
 __all__ = ["Crossing", "LoopMargins", "loop_margins", "DEFAULT_RTOL"]
 
@@ -105,7 +105,7 @@ class Crossing:
 
 
 @dataclass(frozen=True)
-class LoopMargins:
+class LoopMargins(Result):
     """Every classical margin of a SISO loop ``L`` in unity negative feedback.
 
     Attributes

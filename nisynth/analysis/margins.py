@@ -29,9 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, AssumptionError, NetworkError, NotSquareError
 from ..lti import LTISystem, as_system
+from ..results import Result, to_jsonable
 from .loop_margins import LoopMargins, balanced_siso, fmt_value, loop_margins, real_axis_crossings
 
 __all__ = ["FormationMargins", "margins", "RAMP_CONVENTION"]
@@ -49,7 +49,7 @@ RAMP_CONVENTION = (
 
 
 @dataclass(frozen=True)
-class FormationMargins:
+class FormationMargins(Result):
     """Margins of the formation loop ``L_M (x) k C(s) P(s)``.
 
     Attributes

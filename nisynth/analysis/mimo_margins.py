@@ -33,9 +33,9 @@ from typing import Any
 
 import numpy as np
 
-from ..certify.certificate import to_jsonable
 from ..errors import ModelError, NotSquareError
 from ..lti import LTISystem, as_system
+from ..results import Result, to_jsonable
 from .loop_margins import LoopMargins, fmt_value, loop_margins
 
 __all__ = ["DiskMargin", "MIMOLoopMargins", "mimo_loop_margins", "disk_margin"]
@@ -129,7 +129,7 @@ def disk_margin(L: Any, *, bound: str = "exact") -> DiskMargin:
 
 
 @dataclass(frozen=True)
-class MIMOLoopMargins:
+class MIMOLoopMargins(Result):
     """Loop-at-a-time and disk margins of a square MIMO loop in unity negative feedback.
 
     Attributes
@@ -226,9 +226,6 @@ class MIMOLoopMargins:
         )
         lines += [f"  warning: {w}" for w in self.warnings]
         return "\n".join(lines)
-
-    def __str__(self) -> str:
-        return self.explain()
 
 
 def _channel_loop(s: LTISystem, i: int) -> LTISystem:

@@ -25,10 +25,10 @@ from typing import Any
 import flint
 import numpy as np
 
-from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, ModelError
 from ..lti import as_system
 from ..poly import even_odd_fmpq, fmpq_poly_hi, fractions_hi
+from ..results import Result, to_jsonable
 from .kstar import (
     as_lm,
     loop_polynomials,
@@ -594,7 +594,7 @@ def _at_inf(p: Poly) -> float:
 
 # =================================================================================== robust k*
 @dataclass(frozen=True)
-class RobustKStar:
+class RobustKStar(Result):
     """Outcome of :func:`robust_kstar`.
 
     Attributes
@@ -900,7 +900,7 @@ def _robust_kstar_hetero(
 
 # =================================================================================== NI margin
 @dataclass(frozen=True)
-class NIMargin:
+class NIMargin(Result):
     """Outcome of :func:`ni_margin`.
 
     Attributes

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..certify.certificate import to_jsonable
+from ..results import Result, to_jsonable
 
 __all__ = ["CampaignResult", "success_by", "plot_success", "NUMERIC_BINS", "is_lost"]
 
@@ -81,7 +81,7 @@ def success_by(rows: list[dict], name: str) -> list[dict]:
 
 
 @dataclass(frozen=True, eq=False)
-class CampaignResult:
+class CampaignResult(Result):
     """Outcome of :func:`nisynth.campaigns.campaign` (one row per scenario, in scenario order).
 
     Attributes

@@ -9,8 +9,6 @@ passed with room; a marginal re-check gives ``"inconclusive"``.
 from __future__ import annotations
 
 import html
-import json
-import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import cached_property
@@ -18,7 +16,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-__all__ = ["Check", "Certificate", "Verdict", "to_jsonable", "combine_verdicts"]
+from ..results import Result, fraction_text, to_jsonable
+
+__all__ = ["Check", "Certificate", "Verdict", "combine_verdicts"]
 
 Verdict = Literal["holds", "fails", "inconclusive"]
 VERDICTS = ("holds", "fails", "inconclusive")
@@ -71,7 +71,7 @@ class Check:
 
 
 @dataclass(frozen=True)
-class Certificate:
+class Certificate(Result):
     """Outcome of :func:`nisynth.certify`.
 
     Attributes
@@ -162,9 +162,6 @@ class Certificate:
             lines.extend("  " + ln for ln in p.explain().splitlines())
         return "\n".join(lines)
 
-    def __str__(self) -> str:
-        return self.explain()
-
     def _repr_html_(self) -> str:
         color = {"holds": "#1a7f37", "fails": "#cf222e", "inconclusive": "#9a6700"}[self.verdict]
         rows = "".join(
@@ -204,20 +201,6 @@ class Certificate:
             "parts": [p.to_dict() for p in self.parts],
             **({"diagnosis": to_jsonable(self.diagnosis)} if self.diagnosis else {}),
         }
-
-    def to_json(self, **kw: Any) -> str:
-        """The certificate as a JSON string (:meth:`to_dict` through ``json.dumps``).
-
-        Parameters
-        ----------
-        **kw
-            Keyword arguments passed on to ``json.dumps`` (``indent``, ``sort_keys``, ...).
-
-        Returns
-        -------
-        str
-        """
-        return json.dumps(self.to_dict(), **kw)
 
     @cached_property
     def diagnosis(self) -> dict | None:
@@ -344,50 +327,6 @@ def _short(v: Any) -> str:
         except ValueError:  # an integer beyond Python's decimal conversion limit inside v
             return f"<{type(v).__name__} with very large rationals>"
     return s if len(s) <= 80 else s[:77] + "..."
-
-
-def fraction_text(f: Fraction) -> str:
-    """Exact decimal ``p/q`` text of a rational of any size (no integer-string limit)."""
-    try:
-        return str(f)
-    except ValueError:
-        from flint import fmpz
-
-        p, q = str(fmpz(f.numerator)), str(fmpz(f.denominator))
-        return p if q == "1" else f"{p}/{q}"
-
-
-def to_jsonable(obj: Any) -> Any:
-    """Convert numpy, Fraction, sympy and dataclass-like objects to JSON-compatible data."""
-    if obj is None or isinstance(obj, (bool, str)):
-        return obj
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        f = float(obj)
-        if math.isnan(f):
-            return "nan"
-        if math.isinf(f):
-            return "inf" if f > 0 else "-inf"
-        return f
-    if isinstance(obj, (complex, np.complexfloating)):
-        return {"re": to_jsonable(obj.real), "im": to_jsonable(obj.imag)}
-    if isinstance(obj, Fraction):
-        return fraction_text(obj)
-    if isinstance(obj, np.ndarray):
-        if np.iscomplexobj(obj):
-            return {"re": to_jsonable(obj.real), "im": to_jsonable(obj.imag)}
-        return [to_jsonable(x) for x in obj.tolist()] if obj.ndim else to_jsonable(obj.item())
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, set, frozenset)):
-        return [to_jsonable(v) for v in obj]
-    if hasattr(obj, "to_dict"):
-        return to_jsonable(obj.to_dict())
-    mod = type(obj).__module__ or ""
-    if mod.startswith("sympy"):
-        return str(obj)
-    return str(obj)
 
 
 def combine_verdicts(verdicts: list[str]) -> tuple[str, str]:

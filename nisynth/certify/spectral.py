@@ -111,7 +111,8 @@ from ..errors import ArgumentError
 from ..lti import LTISystem, as_system, freqresp, minreal
 from ..lti import readonly as _ro
 from ..poly import even_odd_fmpq, reflect, routh_hurwitz, to_fmpq, trailing_zeros
-from .certificate import Certificate, Check, to_jsonable
+from ..results import to_jsonable
+from .certificate import Certificate, Check
 from .common import DEFAULT_RTOL, check_options, prepare, rel_tol
 
 __all__ = [

@@ -16,12 +16,11 @@ means a required step could not be decided (e.g. a tool it relies on is unavaila
 from __future__ import annotations
 
 import html
-import json
 import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..certify.certificate import to_jsonable
+from ..results import Result, to_jsonable
 
 __all__ = ["Step", "Proof", "METHODS", "interval_method", "make_proof"]
 
@@ -107,7 +106,7 @@ class Step:
 
 
 @dataclass(frozen=True)
-class Proof:
+class Proof(Result):
     """A claim of the reference paper checked on concrete data.
 
     Attributes
@@ -200,9 +199,6 @@ class Proof:
             lines.append(f"  note: {n}")
         return "\n".join(lines)
 
-    def __str__(self) -> str:
-        return self.explain()
-
     def to_latex(self, mathjax: bool = True) -> str:
         """LaTeX: a display-math ``array`` (``$$ ... $$``).
 
@@ -270,20 +266,6 @@ class Proof:
             "data": to_jsonable(self.data),
             "notes": list(self.notes),
         }
-
-    def to_json(self, **kw: Any) -> str:
-        """The proof as a JSON string (:meth:`to_dict` through ``json.dumps``).
-
-        Parameters
-        ----------
-        **kw
-            Keyword arguments passed on to ``json.dumps`` (``indent``, ``sort_keys``, ...).
-
-        Returns
-        -------
-        str
-        """
-        return json.dumps(self.to_dict(), **kw)
 
 
 def _clip(text: str, n: int) -> str:

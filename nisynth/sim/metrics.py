@@ -42,7 +42,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..certify.certificate import to_jsonable
+from ..results import Result, to_jsonable
 
 __all__ = [
     "SimResult",
@@ -170,7 +170,7 @@ class SimMetrics:
 
 
 @dataclass(frozen=True, eq=False)
-class SimResult:
+class SimResult(Result):
     """Outcome of :func:`nisynth.sim.simulate` (read-only arrays).
 
     Attributes

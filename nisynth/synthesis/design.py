@@ -32,7 +32,6 @@ problems can run to the end; :meth:`Design.raise_for_status` turns them into an
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -40,8 +39,8 @@ from typing import Any
 
 import numpy as np
 
-from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, SolverError
+from ..results import Result, to_jsonable
 from .parametrize import Parametrization
 from .requirements import (
     Requirements,
@@ -129,7 +128,7 @@ class DiscreteController:
 
 # ====================================================================================== Design
 @dataclass(frozen=True, eq=False)
-class Design:
+class Design(Result):
     """Outcome of :func:`synthesize` (module docstring).
 
     Attributes
@@ -316,20 +315,6 @@ class Design:
         d["ni_margin"] = self.ni_margin.to_dict() if self.ni_margin is not None else None
         d["requirements"] = self.requirements.to_dict() if self.requirements is not None else None
         return to_jsonable(d)
-
-    def to_json(self, **kw: Any) -> str:
-        """The design as a JSON string (:meth:`to_dict` through ``json.dumps``).
-
-        Parameters
-        ----------
-        **kw
-            Keyword arguments passed on to ``json.dumps`` (e.g. ``indent=2``).
-
-        Returns
-        -------
-        str
-        """
-        return json.dumps(self.to_dict(), **kw)
 
     def explain(self) -> str:
         """A plain-text summary: status and reason, the controller, its certificates, k*,

@@ -68,7 +68,6 @@ The optimizer
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -78,9 +77,10 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..certify import certify
-from ..certify.certificate import Certificate, to_jsonable
+from ..certify.certificate import Certificate
 from ..errors import ArgumentError
 from ..lti import LTISystem, as_system
+from ..results import Result, to_jsonable
 
 __all__ = [
     "DampingDesign",
@@ -433,7 +433,7 @@ def _nelder_mead(obj: _Objective, x: np.ndarray, maxfev: int, step: float = 0.02
 
 # ============================================================================ result
 @dataclass(frozen=True)
-class DampingDesign:
+class DampingDesign(Result):
     """Outcome of :func:`synthesize_damping`.
 
     Attributes
@@ -534,20 +534,6 @@ class DampingDesign:
             }
         )
 
-    def to_json(self, **kw: Any) -> str:
-        """:meth:`to_dict` through ``json.dumps``.
-
-        Parameters
-        ----------
-        **kw
-            Keyword arguments passed on to ``json.dumps`` (e.g. ``indent=2``).
-
-        Returns
-        -------
-        str
-        """
-        return json.dumps(self.to_dict(), **kw)
-
     def explain(self) -> str:
         """A readable account: status, objective, each constraint, the controller's terms.
 
@@ -579,9 +565,6 @@ class DampingDesign:
             lines.append(f"  {abs(q):10.5g}  {-q.real / abs(q):.5f}")
         lines.append(f"wall time {self.wall_time:.2f} s, {len(self.starts)} starts")
         return "\n".join(lines)
-
-    def __str__(self) -> str:
-        return self.explain()
 
     def plot(self, ax: Any = None):
         """Damping ratio against natural frequency of the open- and closed-loop poles.

@@ -36,10 +36,10 @@ from typing import Any
 import flint
 import numpy as np
 
-from ..certify.certificate import to_jsonable
 from ..errors import ArgumentError, ProblemError
 from ..lti import as_system
 from ..poly import fmpq_poly_hi, frequency_polys_fmpq
+from ..results import to_jsonable
 
 __all__ = [
     "Requirements",
