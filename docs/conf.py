@@ -73,6 +73,7 @@ PUBLIC_MODULES = (
     "nisynth.network",
     "nisynth.errors",
     "nisynth.problem",
+    "nisynth.results",
 )
 
 

@@ -35,21 +35,19 @@ docscrape = pytest.importorskip("numpydoc.docscrape")
 
 ROOT = Path(__file__).resolve().parents[1]
 
+
+def _docs_conf():
+    """The Sphinx configuration module (``docs/conf.py``), the one home of the public namespaces."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("nisynth_docs_conf", ROOT / "docs" / "conf.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 #: the public namespaces; a callable is named by the first of these that exports it
-PUBLIC_MODULES = (
-    "nisynth",
-    "nisynth.certify",
-    "nisynth.analysis",
-    "nisynth.synthesis",
-    "nisynth.sim",
-    "nisynth.campaigns",
-    "nisynth.proofs",
-    "nisynth.lti",
-    "nisynth.network",
-    "nisynth.errors",
-    "nisynth.problem",
-    "nisynth.results",
-)
+PUBLIC_MODULES = _docs_conf().PUBLIC_MODULES
 
 
 def _public_names() -> list[tuple[str, str, object]]:
