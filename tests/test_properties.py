@@ -51,7 +51,9 @@ def test_generated_siso_sni_systems_certify(sys):
         assert cert.verdict != "fails", cert.explain()
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
 @given(siso_sni(), st.integers(0, 3), st.floats(1.0, 50.0))
 def test_negated_residue_never_holds(sys, which, boost):
     num, den, terms = sys
@@ -65,7 +67,9 @@ def test_negated_residue_never_holds(sys, which, boost):
     assert ni.certify((list(bad_num), list(den)), "ni").verdict != "holds"
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
 @given(siso_sni(), st.floats(0.01, 10.0))
 def test_relative_degree_three_term_never_holds(sys, eps):
     num, den, _ = sys
