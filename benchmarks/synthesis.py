@@ -12,11 +12,13 @@ the synthesized controller (certified SNI by the exact and the LMI method):
 * settling  simulated settling time of the problem's scenario at 0.3 k* (None: not settled);
 * time      synthesis wall time (seconds, one process).
 
-Cases: synth_max_kstar.toml as written; the same with ``delay_margin_min = 0.5`` s; and
-synth_robust_lag.toml.
+Cases: synth_max_kstar.toml as written (practical floors, among them ``delay_margin_min = 0.6`` s);
+the same without the delay-margin floor (the pure k* optimum, which grazes the negative real axis);
+and synth_robust_lag.toml.
 
-Run: ``python benchmarks/synthesis.py [--starts N]``. Target: a certified k* >= 1.5 x the reference's
-(6.181872146) under synth_max_kstar.toml in < 60 s on 2 cores.
+Run: ``python benchmarks/synthesis.py [--starts N]``. Targets: under synth_max_kstar.toml a certified
+design that beats the reference (k* = 6.181872146) on every row -- k* >= 2x, PM >= 30 deg and
+DM >= 0.5 s at its own 0.3 k*, settling no slower, robust k* no lower -- in < 60 s on 2 cores.
 """
 
 from __future__ import annotations
@@ -32,11 +34,11 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-#: (file, label, overrides of the requirements): the last row adds a delay-margin floor to show the
-#: trade-off against the pure k* optimum (which grazes the negative real axis)
+#: (file, label, overrides of the requirements): the second row drops the delay-margin floor to show
+#: the trade-off against the pure k* optimum (which grazes the negative real axis)
 CASES = (
-    ("synth_max_kstar.toml", "max k*", {}),
-    ("synth_max_kstar.toml", "max k*, delay_margin_min = 0.5 s", {"delay_margin_min": 0.5}),
+    ("synth_max_kstar.toml", "max k*, practical floors", {}),
+    ("synth_max_kstar.toml", "max k*, no delay-margin floor", {"delay_margin_min": None}),
     ("synth_robust_lag.toml", "max robust k* (actuator lag)", {}),
 )
 

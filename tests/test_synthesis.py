@@ -22,7 +22,14 @@ REF = ni.tf([1, 1, 1], [2, 7, 17, 17, 5])
 
 @pytest.fixture(scope="module")
 def prob():
-    return ni.load_problem(MAX_KSTAR)
+    """synth_max_kstar.toml with the tighter box of poles and roll-off and no delay-margin floor:
+    a quick search whose optimum is known to graze the axis (the unit tests of the machinery);
+    the shipped floors are checked by ``test_shipped_max_kstar_design_beats_the_reference``."""
+    p = ni.load_problem(MAX_KSTAR)
+    req = dataclasses.replace(
+        p.requirements, hf_gain_cap=0.5, pole_magnitude=(0.5, math.sqrt(5.0)), delay_margin_min=None
+    )
+    return dataclasses.replace(p, requirements=req)
 
 
 @pytest.fixture(scope="module")
@@ -259,12 +266,43 @@ def test_robust_lag_design():
     assert d.robust.value <= k_worst * (1 + 1e-9)
 
 
-def test_cli_synthesize_json(capsys):
+@pytest.mark.slow
+def test_shipped_max_kstar_design_beats_the_reference(capsys):
+    """``nisynth synthesize problems/synth_max_kstar.toml --json`` gives a controller that beats the
+    reference on every row a practitioner looks at, each recomputed from the JSON's num/den alone:
+    k* >= 2x (exact k*), phase margin >= 30 deg and delay margin >= 0.5 s at its own 0.3 k* on
+    every Laplacian mode (python-control margins of k lambda_i C(s)/s), settling of the problem's
+    scenario no slower (simulation), worst k* over a 0.2 s actuator lag no lower."""
+    import control
+
     from nisynth.cli import main
 
     assert main(["synthesize", str(MAX_KSTAR), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["status"] == "optimal" and out["kstar"] > 6.181872146
+    assert out["status"] == "optimal", out.get("reason")
+    C = ni.tf(out["controller"]["num"], out["controller"]["den"])
+    p = ni.load_problem(MAX_KSTAR)
+    lam = np.linalg.eigvalsh(p.network.LM)
+    lag = ni.tf([1], [0.2, 1, 0])
+
+    def rows(ctrl):
+        ks = ni.kstar(ctrl, p.network).value
+        pm, dm = [], []
+        for li in lam:
+            g = control.tf([0.3 * ks * li], [1, 0]) * control.tf(ctrl.num, ctrl.den)
+            _, pmi, _, _, wpc, _ = control.stability_margins(g)
+            pm.append(pmi)
+            dm.append(math.radians(pmi) / wpc)
+        st = ni.simulate(p.scenario, controller=ctrl, k=0.3 * ks).metrics.settling_time
+        return ks, min(pm), min(dm), st, ni.kstar(ctrl, p.network, agent=lag).value
+
+    k, pm, dm, st, klag = rows(C)
+    k_ref, _pm_ref, _dm_ref, st_ref, klag_ref = rows(REF)
+    assert k_ref == pytest.approx(6.181872146, rel=1e-9)
+    assert k >= 2 * k_ref
+    assert pm >= 30.0 and dm >= 0.5
+    assert st is not None and st <= st_ref
+    assert klag >= klag_ref
 
 
 def test_requirements_direct_construction_validates():
