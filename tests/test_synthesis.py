@@ -253,7 +253,12 @@ def test_loosening_never_worsens(prob, design):
 
 def test_robust_lag_design():
     prob = ni.load_problem(ROBUST_LAG)
-    d = synthesize(prob.requirements, n_starts=1, progress=False, simulate=False)
+    # the tighter box without the delay-margin floor: one quick start (the shipped floors are
+    # checked by test_shipped_robust_lag_design_beats_the_reference)
+    req = dataclasses.replace(
+        prob.requirements, hf_gain_cap=0.5, pole_magnitude=(0.5, math.sqrt(5.0)), delay_margin_min=None
+    )
+    d = synthesize(req, n_starts=1, progress=False, simulate=False)
     assert d.status == "optimal", d.reason
     assert all(c.verdict == "holds" for c in d.certificates)
     assert "NOT from the NI theorem" in d.robustness_basis
@@ -264,6 +269,37 @@ def test_robust_lag_design():
     tau = 0.2
     k_worst = ni.kstar(d.controller, prob.network, agent=ni.tf([1], [tau, 1, 0])).value
     assert d.robust.value <= k_worst * (1 + 1e-9)
+
+
+@pytest.mark.slow
+def test_shipped_robust_lag_design_beats_the_reference():
+    """synth_robust_lag.toml as shipped: the worst k* over the lag family (recomputed at the family's
+    vertices from the agent model directly), the phase and delay margins at 0.3 k* and the settling
+    of its scenario all beat the reference."""
+    import control
+
+    p = ni.load_problem(ROBUST_LAG)
+    d = synthesize(p.requirements, progress=False)
+    assert d.status == "optimal", d.reason
+    lam = np.linalg.eigvalsh(p.network.LM)
+
+    def rows(ctrl):
+        worst = min(ni.kstar(ctrl, p.network, agent=ni.tf([1], [tau, 1, 0])).value for tau in (0.1, 0.2))
+        worst = min(worst, ni.kstar(ctrl, p.network).value)
+        ks = ni.kstar(ctrl, p.network).value
+        pm = dm = math.inf
+        for li in lam:
+            g = control.tf([0.3 * ks * li], [1, 0]) * control.tf(*ni.synthesis.requirements.numden(ctrl))
+            _, pmi, _, _, wpc, _ = control.stability_margins(g)
+            pm, dm = min(pm, pmi), min(dm, math.radians(pmi) / wpc)
+        st = ni.simulate(p.scenario, controller=ctrl, k=0.3 * ks).metrics.settling_time
+        return worst, pm, dm, st
+
+    w, pm, dm, st = rows(d.controller)
+    w_ref, pm_ref, dm_ref, st_ref = rows(REF)
+    assert w >= 2 * w_ref and d.robust.value <= w * (1 + 1e-9)
+    assert pm >= 30.0 and dm >= 0.5
+    assert st is not None and st <= st_ref
 
 
 @pytest.mark.slow
