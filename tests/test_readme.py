@@ -71,9 +71,18 @@ _FAST = {"certify", "kstar", "analyse"}
 
 
 def _cli_params():
+    """Each README command as written and, for the quick commands, in the other output form (a
+    heavy command -- a synthesis, a simulation, a campaign, a report -- runs once, as written; its
+    other output form prints the same result through its explain() or to_dict(), which the stage
+    tests cover)."""
     for argv in CLI_EXAMPLES:
-        marks = () if argv[0] in _FAST else (pytest.mark.slow,)
-        yield pytest.param(argv, marks=marks, id=" ".join(argv))
+        written = "--json" in argv
+        for as_json in (False, True):
+            if argv[0] not in _FAST and as_json != written:
+                continue
+            marks = () if argv[0] in _FAST else (pytest.mark.slow,)
+            form = "json" if as_json else "text"
+            yield pytest.param(argv, as_json, marks=marks, id=f"{form}-{' '.join(argv)}")
 
 
 def test_readme_lists_every_subcommand():
@@ -89,8 +98,7 @@ def test_readme_lists_every_subcommand():
     }
 
 
-@pytest.mark.parametrize("argv", list(_cli_params()))
-@pytest.mark.parametrize("as_json", [False, True], ids=["text", "json"])
+@pytest.mark.parametrize("argv, as_json", list(_cli_params()))
 def test_readme_cli_example_runs(argv, as_json, tmp_path, monkeypatch, capsys):
     """Each README command works as written, with and without ``--json`` (one JSON object on stdout)."""
     import json
