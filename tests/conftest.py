@@ -1,4 +1,4 @@
-"""Test configuration: hypothesis profiles.
+"""Test configuration: hypothesis profiles, and the session's designs of the shipped synthesis problems.
 
 ``CI`` set (as ``.ci/run`` is run) selects the ``ci`` profile: derandomized, so a CI run is
 reproducible and cannot fail on a draw that the previous run did not make. Everywhere else the
@@ -8,8 +8,33 @@ which is how new counterexamples are found: run the suite locally, or the ``slow
 
 import os
 
+import pytest
 from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+
+
+@pytest.fixture(scope="session")
+def shipped_design():
+    """The design of a shipped synthesis problem (``problems/<name>``), synthesized once per session.
+
+    Synthesizing a shipped problem takes tens of seconds; several tests need the same design (the
+    rows it must beat, the JSON of ``nisynth run``), so they share one. The function also gives the
+    design's requirements' source, so a test can check it is the problem it asked for.
+    """
+    from pathlib import Path
+
+    from nisynth.problem import load_problem
+    from nisynth.synthesis.design import synthesize  # the defining module: never a test's stand-in
+
+    root = Path(__file__).resolve().parents[1] / "problems"
+    cache: dict = {}
+
+    def get(name: str):
+        if name not in cache:
+            cache[name] = synthesize(load_problem(root / name).requirements, progress=False)
+        return cache[name]
+
+    return get

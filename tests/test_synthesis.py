@@ -272,14 +272,14 @@ def test_robust_lag_design():
 
 
 @pytest.mark.slow
-def test_shipped_robust_lag_design_beats_the_reference():
+def test_shipped_robust_lag_design_beats_the_reference(shipped_design):
     """synth_robust_lag.toml as shipped: the worst k* over the lag family (recomputed at the family's
     vertices from the agent model directly), the phase and delay margins at 0.3 k* and the settling
     of its scenario all beat the reference."""
     import control
 
     p = ni.load_problem(ROBUST_LAG)
-    d = synthesize(p.requirements, progress=False)
+    d = shipped_design(ROBUST_LAG.name)
     assert d.status == "optimal", d.reason
     lam = np.linalg.eigvalsh(p.network.LM)
 
@@ -303,18 +303,16 @@ def test_shipped_robust_lag_design_beats_the_reference():
 
 
 @pytest.mark.slow
-def test_shipped_max_kstar_design_beats_the_reference(capsys):
-    """``nisynth synthesize problems/synth_max_kstar.toml --json`` gives a controller that beats the
-    reference on every row a practitioner looks at, each recomputed from the JSON's num/den alone:
+def test_shipped_max_kstar_design_beats_the_reference(shipped_design):
+    """The design of problems/synth_max_kstar.toml (its JSON, as ``nisynth synthesize --json``
+    prints it) beats the reference on every row a practitioner looks at, each recomputed from the
+    JSON's num/den alone:
     k* >= 2x (exact k*), phase margin >= 30 deg and delay margin >= 0.5 s at its own 0.3 k* on
     every Laplacian mode (python-control margins of k lambda_i C(s)/s), settling of the problem's
     scenario no slower (simulation), worst k* over a 0.2 s actuator lag no lower."""
     import control
 
-    from nisynth.cli import main
-
-    assert main(["synthesize", str(MAX_KSTAR), "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
+    out = json.loads(shipped_design(MAX_KSTAR.name).to_json())
     assert out["status"] == "optimal", out.get("reason")
     C = ni.tf(out["controller"]["num"], out["controller"]["den"])
     p = ni.load_problem(MAX_KSTAR)
