@@ -38,7 +38,7 @@ import numpy as np
 from .errors import ArgumentError, DiscreteTimeError, ModelError, ProblemError, ShapeError
 from .lti import LTISystem, as_system
 
-__all__ = ["modal", "pinned_beam", "load_mat", "parse_expr", "controller_from_dict"]
+__all__ = ["modal", "modal_matrices", "pinned_beam", "load_mat", "parse_expr", "controller_from_dict"]
 
 
 def _vector(x: Any, name: str) -> np.ndarray:
@@ -63,6 +63,40 @@ def _shapes(x: Any, n_modes: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(S)):
         raise ArgumentError(f"{name} must be finite")
     return S
+
+
+def modal_matrices(
+    w: np.ndarray, z: np.ndarray, Phi: np.ndarray, Psi: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, C)`` of ``sum_i psi_i phi_i^T / (s^2 + 2 z_i w_i s + w_i^2)``, unchecked (the kernel
+    of :func:`modal`, also used inside optimization loops).
+
+    Parameters
+    ----------
+    w, z : numpy.ndarray, shape (n_modes,)
+        Natural frequencies and damping ratios.
+    Phi : numpy.ndarray, shape (n_modes, m)
+        Input shapes (rows ``phi_i``).
+    Psi : numpy.ndarray, shape (n_modes, p), optional
+        Output shapes; default ``Phi`` (collocated).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        States ``(q_i, dq_i/dt)`` per mode.
+    """
+    Psi = Phi if Psi is None else Psi
+    n_modes, m = Phi.shape
+    A = np.zeros((2 * n_modes, 2 * n_modes))
+    B = np.zeros((2 * n_modes, m))
+    C = np.zeros((Psi.shape[1], 2 * n_modes))
+    for i in range(n_modes):
+        A[2 * i, 2 * i + 1] = 1.0
+        A[2 * i + 1, 2 * i] = -(w[i] ** 2)
+        A[2 * i + 1, 2 * i + 1] = -2.0 * z[i] * w[i]
+        B[2 * i + 1] = Phi[i]
+        C[:, 2 * i] = Psi[i]
+    return A, B, C
 
 
 def modal(
@@ -107,17 +141,8 @@ def modal(
         raise ArgumentError(f"damping ratios must be >= 0, got {z.tolist()}")
     Phi = _shapes(input_shapes, w.size, "input_shapes")
     Psi = Phi if output_shapes is None else _shapes(output_shapes, w.size, "output_shapes")
-    n_modes, m = Phi.shape
-    p = Psi.shape[1]
-    A = np.zeros((2 * n_modes, 2 * n_modes))
-    B = np.zeros((2 * n_modes, m))
-    C = np.zeros((p, 2 * n_modes))
-    for i in range(n_modes):
-        A[2 * i, 2 * i + 1] = 1.0
-        A[2 * i + 1, 2 * i] = -(w[i] ** 2)
-        A[2 * i + 1, 2 * i + 1] = -2.0 * z[i] * w[i]
-        B[2 * i + 1] = Phi[i]
-        C[:, 2 * i] = Psi[i]
+    A, B, C = modal_matrices(w, z, Phi, Psi)
+    p, m = C.shape[0], B.shape[1]
     D = np.zeros((p, m)) if feedthrough is None else np.asarray(feedthrough, dtype=float)
     if D.shape != (p, m):
         raise ShapeError(f"feedthrough must be {p} x {m}, got shape {D.shape}")

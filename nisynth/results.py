@@ -25,6 +25,7 @@ from __future__ import annotations
 import html
 import json
 import math
+from abc import ABC, abstractmethod
 from fractions import Fraction
 from typing import Any
 
@@ -33,17 +34,18 @@ import numpy as np
 __all__ = ["Result", "to_jsonable", "fraction_text"]
 
 
-class Result:
+class Result(ABC):
     """Base of every nisynth result: ``to_json``, ``str`` and the notebook view from
-    ``to_dict`` and ``explain``, which each result defines."""
+    ``to_dict`` and ``explain``, which each result must define (abstract: a result class without
+    them cannot be instantiated)."""
 
+    @abstractmethod
     def to_dict(self) -> dict:
-        """JSON-ready dictionary of the result (defined by each result)."""
-        raise NotImplementedError(f"{type(self).__name__} does not define to_dict")
+        """JSON-ready dictionary of the result."""
 
+    @abstractmethod
     def explain(self) -> str:
-        """A readable account of the result (defined by each result)."""
-        raise NotImplementedError(f"{type(self).__name__} does not define explain")
+        """A readable account of the result."""
 
     def to_json(self, **kw: Any) -> str:
         """The result as a JSON string: :meth:`to_dict` through ``json.dumps``.

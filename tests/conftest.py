@@ -38,3 +38,26 @@ def shipped_design():
         return cache[name]
 
     return get
+
+
+@pytest.fixture
+def share_synthesis(monkeypatch, shipped_design):
+    """Make ``synthesize`` of a shipped problem return the session's design of that problem, for
+    tests of what is built around a synthesis (the README's code and commands, the report's JSON);
+    the optimizer run itself is checked by test_synthesis."""
+    from pathlib import Path
+
+    import nisynth
+    import nisynth.synthesis
+
+    problems = Path(__file__).resolve().parents[1] / "problems"
+    real = nisynth.synthesis.synthesize
+
+    def cached(req, **kw):
+        name = Path(getattr(req, "source", "") or "").name
+        if name.startswith("synth_") and (problems / name).is_file() and set(kw) <= {"progress"}:
+            return shipped_design(name)
+        return real(req, **kw)
+
+    monkeypatch.setattr(nisynth.synthesis, "synthesize", cached)
+    monkeypatch.setattr(nisynth, "synthesize", cached)

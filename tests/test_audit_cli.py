@@ -4,7 +4,6 @@ the file, the table and the key, bad input refused before any work, exit codes."
 import json
 import math
 import textwrap
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -115,24 +114,15 @@ def _cases():
 
 
 @pytest.mark.parametrize("cmd, name", list(_cases()))
-def test_json_round_trip_for_shipped_problems(cmd, name, tmp_path, capsys, monkeypatch, shipped_design):
+def test_json_round_trip_for_shipped_problems(cmd, name, tmp_path, capsys, request):
     import matplotlib
     import matplotlib.pyplot
 
-    import nisynth.synthesis
-
     matplotlib.use("Agg", force=True)
-    if cmd == "run" and name.startswith("synth_") and name != "synth_beam_damping.toml":
+    if cmd == "run" and name.startswith("synth_"):
         # the report of a synthesis problem, with the session's design of that very problem (the
         # synthesis itself is checked by test_synthesis; this test is about the run's JSON)
-        real = nisynth.synthesis.synthesize
-
-        def cached(req, **kw):
-            if Path(req.source).name == name:
-                return shipped_design(name)
-            return real(req, **kw)
-
-        monkeypatch.setattr(nisynth.synthesis, "synthesize", cached)
+        request.getfixturevalue("share_synthesis")
     args = [cmd, PROBLEMS_DIR / name]
     if cmd in ("run", "simulate"):
         args += ["--out", tmp_path / "out"]

@@ -30,8 +30,7 @@ import warnings
 from pathlib import Path
 
 import pytest
-
-docscrape = pytest.importorskip("numpydoc.docscrape")
+from numpydoc import docscrape  # noqa: E402 - in the test extra
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -38,34 +38,10 @@ def _python_blocks() -> list[str]:
     return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
 
 
-def _share_synthesis(monkeypatch, shipped_design) -> None:
-    """Let ``synthesize`` of a shipped problem return the session's design of that problem (its
-    optimizer run is checked by test_synthesis; these tests check that the README's code and
-    commands work as written)."""
-    import nisynth
-    import nisynth.synthesis
-
-    real = nisynth.synthesis.synthesize
-
-    def cached(req, **kw):
-        name = Path(getattr(req, "source", "") or "").name
-        if (
-            name.startswith("synth_")
-            and (README.parent / "problems" / name).is_file()
-            and set(kw) <= {"progress"}
-        ):
-            return shipped_design(name)
-        return real(req, **kw)
-
-    monkeypatch.setattr(nisynth.synthesis, "synthesize", cached)
-    monkeypatch.setattr(nisynth, "synthesize", cached)
-
-
 @pytest.mark.slow
-def test_readme_synthesis_and_campaign_block_runs(monkeypatch, shipped_design):
+def test_readme_synthesis_and_campaign_block_runs(monkeypatch, share_synthesis):
     monkeypatch.chdir(README.parent)
     monkeypatch.setenv("MPLBACKEND", "Agg")
-    _share_synthesis(monkeypatch, shipped_design)
     blocks = _python_blocks()
     assert len(blocks) >= 2, "README lost its synthesis/campaign example"
     ns: dict = {}
@@ -123,14 +99,13 @@ def test_readme_lists_every_subcommand():
 
 
 @pytest.mark.parametrize("argv, as_json", list(_cli_params()))
-def test_readme_cli_example_runs(argv, as_json, tmp_path, monkeypatch, capsys, shipped_design):
+def test_readme_cli_example_runs(argv, as_json, tmp_path, monkeypatch, capsys, share_synthesis):
     """Each README command works as written, with and without ``--json`` (one JSON object on stdout)."""
     import json
 
     from nisynth.cli import main
 
     monkeypatch.setenv("MPLBACKEND", "Agg")
-    _share_synthesis(monkeypatch, shipped_design)
     root = README.parent
     args = [str(root / a) if a.startswith("problems/") else a for a in argv]
     args = [a for a in args if a != "--json"] + (["--json"] if as_json else [])

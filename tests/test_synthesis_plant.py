@@ -12,6 +12,7 @@ import dataclasses
 import json
 import math
 
+import control  # noqa: E402 - a core dependency
 import numpy as np
 import pytest
 
@@ -20,8 +21,6 @@ from nisynth.errors import ArgumentError, ShapeError
 from nisynth.models import pinned_beam
 from nisynth.synthesis import plant
 from nisynth.synthesis.plant import DampingDesign, default_band, synthesize_damping
-
-control = pytest.importorskip("control")
 
 
 def min_damping_control(G, C, band) -> float:
@@ -165,7 +164,8 @@ def test_failed_certificate_is_never_optimal(monkeypatch):
 
 
 def test_plot_is_agg_safe():
-    matplotlib = pytest.importorskip("matplotlib")
+    import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

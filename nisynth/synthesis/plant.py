@@ -80,6 +80,7 @@ from ..certify import certify
 from ..certify.certificate import Certificate
 from ..errors import ArgumentError
 from ..lti import LTISystem, as_system
+from ..models import modal_matrices
 from ..results import Result, to_jsonable
 
 __all__ = [
@@ -225,18 +226,9 @@ class _PPF:
 
 
 def _ppf_matrices(w, z, g, V) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    N, m = V.shape
-    A = np.zeros((2 * N, 2 * N))
-    B = np.zeros((2 * N, m))
-    C = np.zeros((m, 2 * N))
-    for i in range(N):
-        A[2 * i, 2 * i + 1] = 1.0
-        A[2 * i + 1, 2 * i] = -(w[i] ** 2)
-        A[2 * i + 1, 2 * i + 1] = -2.0 * z[i] * w[i]
-        r = math.sqrt(g[i]) * w[i]  # g w^2 split between input and output: a balanced-looking form
-        B[2 * i + 1] = r * V[i]
-        C[:, 2 * i] = r * V[i]
-    return A, B, C
+    """The PPF sum as a collocated modal model with shapes ``sqrt(g_i) w_i v_i`` (``g w^2`` split
+    between input and output)."""
+    return modal_matrices(w, z, (np.sqrt(g) * w)[:, None] * V)
 
 
 # ============================================================================ objectives
