@@ -203,7 +203,7 @@ def _mixed_problem():
 
 
 def test_local_processes_and_dask_cluster_give_the_same_table():
-    LocalCluster = pytest.importorskip("distributed").LocalCluster
+    from distributed import LocalCluster
 
     prob = _mixed_problem()
     serial = campaign(prob, workers=1, progress=False)
@@ -252,7 +252,7 @@ def test_resume_skips_saved_scenarios(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_cli_runs_the_shipped_campaign_locally_and_on_a_cluster(tmp_path, capsys):
-    LocalCluster = pytest.importorskip("distributed").LocalCluster
+    from distributed import LocalCluster
 
     a, b = tmp_path / "local", tmp_path / "dask"
     assert main(["campaign", str(REF), "--workers", "2", "--out", str(a), "--json"]) == 0

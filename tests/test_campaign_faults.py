@@ -127,7 +127,8 @@ def test_a_worker_dying_every_time_ends_the_run_incomplete(tmp_path, monkeypatch
 
 @pytest.mark.slow
 def test_a_lost_dask_worker_is_retried_and_never_recorded_as_a_result(monkeypatch):
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     prob = _problem()
     serial = campaign(prob, workers=1, progress=False)
     real = runner.run_scenario
