@@ -25,7 +25,9 @@ floor allows.
 
 Then 100 unicycles with collision avoidance, as a real-time factor, with the result's
 ``min_distance`` (sampled, see :mod:`nisynth.sim.metrics`), the exact minimum over every output
-sample, and the number of barrier-QP failures. Run: ``python benchmarks/simulate.py [--quick]``.
+sample, and the number of barrier-QP failures. For the barrier-function run, a second,
+instrumented run shows the share of the QP solvers and the barrier constraints per step.
+Run: ``python benchmarks/simulate.py [--quick | --unicycles]``.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import math  # noqa: E402
 import mmap  # noqa: E402
 import resource  # noqa: E402
 import time  # noqa: E402
@@ -175,7 +178,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="M = 10, 100, 1000 only")
     ap.add_argument("--repeat", type=int, default=2, help="untraced runs per method (best is shown)")
+    ap.add_argument("--unicycles", action="store_true", help="only the 100-unicycle runs")
     args = ap.parse_args()
+    if args.unicycles:
+        unicycles()
+        return
     sizes = (10, 100, 1000) if args.quick else (10, 100, 1000, 10000)
     for fn in (run_nisynth, run_rk45, run_control):  # warm-up: imports and first-call costs
         fn(scenario(4))
@@ -238,6 +245,8 @@ def unicycles() -> None:
         t = time.perf_counter()
         res = simulate(scn)
         wall = time.perf_counter() - t
+        if coll == "cbf":
+            cbf_floor(scn, wall)
         P = res.positions
         exact = min(
             float(np.sqrt(((P[k : k + 100, iu[0]] - P[k : k + 100, iu[1]]) ** 2).sum(-1)).min())
@@ -250,6 +259,52 @@ def unicycles() -> None:
             f"QP failures {len(res.qp_failures)}",
             flush=True,
         )
+
+
+def cbf_floor(scn, wall: float) -> None:
+    """Where the time of the barrier-function run goes: a second, instrumented run that times
+    every call of the filter and of the QP solvers inside it (Clarabel, the exact small-cluster
+    solvers) and counts the barrier constraints per control step. The solver time alone bounds
+    the real-time factor of an exact per-step QP at this team size."""
+    import nisynth.sim.collision as col
+    import nisynth.sim.sampled as smp
+    from nisynth.sim import simulate
+
+    spent = {"filter": 0.0, "qp": 0.0}
+    sizes: list[int] = []
+
+    def timed(fn, key, count=False):
+        def wrapper(*a, **k):
+            t0 = time.perf_counter()
+            out = fn(*a, **k)
+            spent[key] += time.perf_counter() - t0
+            if count and out[1] is not None:
+                sizes.append(int(out[1]["constraints"]))
+            return out
+
+        return wrapper
+
+    saved = (smp.cbf_filter, col._clarabel_ldp, col._pdas, col._ldp_multipliers, col._clarabel)
+    smp.cbf_filter = timed(saved[0], "filter", count=True)
+    col._clarabel_ldp, col._pdas, col._ldp_multipliers, col._clarabel = (timed(f, "qp") for f in saved[1:])
+    try:
+        t = time.perf_counter()
+        simulate(scn)
+        traced = time.perf_counter() - t
+    finally:
+        smp.cbf_filter, col._clarabel_ldp, col._pdas, col._ldp_multipliers, col._clarabel = saved
+    steps = round(scn.t_final / scn.dt)
+    qp_ms = 1e3 * spent["qp"] / steps
+    print(
+        f"    cbf breakdown (instrumented run, {traced:.2f} s): filter {spent['filter'] / traced:.0%} "
+        f"of the run, QP solvers {spent['qp'] / traced:.0%} ({qp_ms:.2f} ms per step); "
+        f"barrier constraints (pairs closer than 3 d_s) per step with any active: "
+        f"mean {np.mean(sizes) if sizes else 0:.0f}, "
+        f"max {max(sizes, default=0)} "
+        f"({len(sizes)} of {steps} steps); the QP solvers alone allow at most "
+        f"{scn.t_final / spent['qp'] if spent['qp'] else math.inf:.0f}x real time",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":

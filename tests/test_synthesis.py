@@ -435,3 +435,43 @@ def test_delay_margin_floor_is_met_exactly(prob):
         assert ni.margins(d.controller, net, k_op).dm >= 0.5
     assert d.kstar >= ni.kstar(REF, prob.network).value  # the reference is a feasible start
     assert all(c.verdict == "holds" for c in d.certificates)
+
+
+# ------------------------------------------------------------------------ the compiled NLP
+def test_cached_nlp_constraints_equal_the_direct_formulas(prob):
+    """The k* NLP is compiled once per structure with its cuts as parameters: its constraint
+    values at a random point equal the strictness and Hurwitz-determinant formulas evaluated
+    directly, unused slots carry no bound, and a larger cut count gets a larger NLP."""
+    from nisynth.synthesis import optimize as opt
+
+    req = dataclasses.replace(prob.requirements, delay_margin_min=0.5)
+    par = Parametrization.from_requirements(req)
+    members, _ = opt._members(req, req.seed)
+    lams = np.array([0.5, 2.0])
+    nlp = opt._start_nlp(req, par, members, req.strictness_omega, 2.0, lams, 11, [7])
+    assert opt._start_nlp(req, par, members, req.strictness_omega, 2.0, lams, 12, [8]) is nlp
+    assert nlp.n_x == 12 and nlp.n_u == (8,)
+    bigger = opt._start_nlp(req, par, members, req.strictness_omega, 2.0, lams, 13, [7])
+    assert bigger is not nlp and bigger.n_x == 16
+    rng = np.random.default_rng(3)
+    th = par.sample(rng)
+    tau, t_ref, floor = 0.7, 3.0, 0.9
+    xs = [0.0, 0.3, 2.5] + [0.0] * (nlp.n_x - 3)
+    us = [0.25, 1.0] + [1.0] * (nlp.n_u[0] - 2)
+    g_fun = nlp.solver.get_function("nlp_g")
+    p_val = [t_ref, 1.0, floor * (1 + 10 * opt.TIGHTEN)] + xs + us
+    g = np.array(g_fun(list(th) + [tau], p_val)).ravel()
+    num, den = par.polys([float(v) for v in th])
+    fl = floor * (1 + 10 * opt.TIGHTEN)
+    for i, x in enumerate(xs[:3]):
+        direct = opt._strict_fun(par, num, den, x, req.strictness_omega) / fl - 1.0
+        assert g[nlp.x_at + i] == pytest.approx(direct, rel=1e-10, abs=1e-12)
+    base = opt._char(num, den, members[0], 0.0)
+    k = len(base) - 2
+    for i, u in enumerate(us[:2]):
+        direct = opt._hurwitz_det(opt._char(num, den, members[0], tau * t_ref * u), k) / opt._hurwitz_det(
+            base, k
+        )
+        assert g[nlp.u_at[0] + i] == pytest.approx(direct, rel=1e-9, abs=1e-12)
+    lbg = opt._slot_bounds(3, nlp.n_x, 0.0)
+    assert lbg[:3] == [0.0] * 3 and all(b == -math.inf for b in lbg[3:])

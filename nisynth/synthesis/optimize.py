@@ -170,6 +170,130 @@ def _pade_delay(T: float) -> tuple[list, list]:
     return [T * T / 12, -T / 2, 1.0], [T * T / 12, T / 2, 1.0]
 
 
+#: slots of the cutting-plane NLP come in multiples of this (unused slots are free constraints),
+#: so one compiled NLP serves every start and round of a synthesis with as many cuts or fewer
+_SLOT = 4
+
+
+@dataclass(frozen=True)
+class _StartNLP:
+    """A compiled k* NLP with its cut points as parameters: ``solver`` (casadi nlpsol, IPOPT),
+    the lower bounds of its fixed constraints, and where the strictness slots (``x_at``,
+    ``n_x``) and each member's gain-cut slots (``u_at``, ``n_u``) sit in ``g``. Parameters:
+    ``[t_ref, dm_scale, floor, x cuts, u cuts of member 0, ...]``."""
+
+    solver: Any
+    lbg_fixed: tuple
+    x_at: int
+    n_x: int
+    u_at: tuple
+    n_u: tuple
+
+
+_NLP_CACHE: dict = {}
+
+
+def _round_up(n: int) -> int:
+    return _SLOT * max(1, -(-n // _SLOT))
+
+
+def _slots(vals: list, n: int, filler: float) -> list:
+    """Parameter values of ``n`` slots: the cuts, then a harmless filler in the unused ones."""
+    return [float(v) for v in vals] + [filler] * (n - len(vals))
+
+
+def _slot_bounds(used: int, n: int, lb: float) -> list:
+    """Lower bounds of ``n`` slots: ``lb`` on the used ones, ``-inf`` (no constraint) on the rest."""
+    return [lb] * used + [-math.inf] * (n - used)
+
+
+def _start_nlp(
+    req: Requirements,
+    par: Parametrization,
+    members: list,
+    ws: float,
+    lam: float,
+    lams: Any,
+    n_cuts: int,
+    n_ucuts: list[int],
+) -> _StartNLP:
+    """The NLP of :func:`optimize_start` for at least ``n_cuts`` strictness cuts and ``n_ucuts``
+    gain cuts per member, built once per structure and reused (the cut points, the reference
+    gain ``t_ref``, the Pade scale and the strictness floor are parameters). The Hurwitz
+    determinants are expanded symbolically once per member (a casadi Function of the parameters
+    and the gain) and evaluated at every cut."""
+    import casadi as ca
+
+    n_x = _round_up(n_cuts)
+    n_u = tuple(_round_up(n) for n in n_ucuts)
+    mem_key = tuple((tuple(float(c) for c in pn), tuple(float(c) for c in pd)) for pn, pd in members)
+    dm_key = None
+    if lams is not None:
+        dm_key = (req.delay_margin_min, req.k, req.k_fraction, tuple(float(v) for v in lams))
+    key = (par, mem_key, float(ws), float(lam), dm_key, n_x, n_u)
+    hit = _NLP_CACHE.get(key)
+    if hit is not None:
+        return hit
+    z = ca.SX.sym("z", par.size + 1)
+    p = ca.SX.sym("p", 3 + n_x + sum(n_u))
+    t_ref, dm_scale, fl = p[0], p[1], p[2]
+    thv = [z[i] for i in range(par.size)]
+    tau = z[par.size]
+    num, den = par.polys(thv)
+    g: list = []
+    glb: list = []
+    for e in par.constraints(thv):
+        g.append(e)
+        glb.append(TIGHTEN)
+    x_at = len(g)
+    x = ca.SX.sym("x")
+    strict = ca.Function("strict", [z, x], [_strict_fun(par, num, den, x, ws)])
+    for i in range(n_x):
+        g.append(strict(z, p[3 + i]) / fl - 1.0)
+        glb.append(0.0)
+    li = _strict_inf(par, num, den, ws)
+    if li is not None:
+        g.append(li / fl - 1.0)
+        glb.append(0.0)
+    u_at = []
+    off = 3 + n_x
+    gain = ca.SX.sym("gain")
+    for mi, mem in enumerate(members):
+        base = _char(num, den, mem, 0.0)
+        k = len(base) - 2
+        hd = ca.Function(
+            "hd", [z, gain], [_hurwitz_det(_char(num, den, mem, gain), k) / _hurwitz_det(base, k)]
+        )
+        u_at.append(len(g))
+        for i in range(n_u[mi]):
+            g.append(hd(z, tau * t_ref * p[off + i]))
+            glb.append(TIGHTEN)
+        off += n_u[mi]
+    if lams is not None:
+        kf = req.k_fraction if req.k_fraction is not None else 0.3
+        k_op = float(req.k) if req.k is not None else kf * tau * t_ref / lam
+        theta, kl = ca.SX.sym("theta"), ca.SX.sym("kl")
+        pn, pd = _pade_delay(theta)
+        cp = _char(polymul(num, pn), polymul(den, pd), ([1.0], [1.0, 0.0]), kl)
+        # Lienard-Chipart: positive coefficients and Delta_{N-1}, Delta_{N-3}, ... > 0
+        nrm = ca.sqrt(sum(c * c for c in cp))
+        lc = [c / nrm for c in cp]
+        # Hurwitz determinants are homogeneous of degree kk in the coefficients
+        lc += [_hurwitz_det(cp, kk) / nrm**kk for kk in range(len(cp) - 2, 0, -2)]
+        lcf = ca.Function("lc", [z, theta, kl], [ca.vertcat(*lc)])
+        for f in (1 / 3, 2 / 3, 1.0):
+            for lm in lams:
+                v = lcf(z, req.delay_margin_min * dm_scale * f, k_op * float(lm))
+                g += [v[i] for i in range(len(lc))]
+                glb += [1e-12] * len(lc)
+    prob = {"x": z, "p": p, "f": -tau, "g": ca.vertcat(*g)}
+    solver = ca.nlpsol("synth", "ipopt", prob, _IPOPT)
+    out = _NLP_CACHE[key] = _StartNLP(solver, tuple(glb), x_at, n_x, tuple(u_at), n_u)
+    if len(_NLP_CACHE) > 32:  # bounded: drop the oldest structure
+        _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
+    return out
+
+
 def optimize_start(
     req: Requirements,
     par: Parametrization,
@@ -212,54 +336,27 @@ def optimize_start(
     th = np.clip(np.array(th0, float), lb_th, ub_th)
     tau0 = 1.0 if math.isfinite(t_ref) else 0.5
     best: tuple[float, np.ndarray] | None = None
+    dm_on = req.delay_margin_min is not None and lams is not None
     for rnd in range(max_rounds):
-        z = ca.SX.sym("z", par.size + 1)
-        thv = [z[i] for i in range(par.size)]
-        tau = z[par.size]
-        num, den = par.polys(thv)
-        g, glb = [], []
-        for e in par.constraints(thv):
-            g.append(e)
-            glb.append(TIGHTEN)
-        fl = floor * (1 + 10 * TIGHTEN)
-        for x in cuts:
-            g.append(_strict_fun(par, num, den, float(x), ws) / fl - 1.0)
-            glb.append(0.0)
-        li = _strict_inf(par, num, den, ws)
-        if li is not None:
-            g.append(li / fl - 1.0)
-            glb.append(0.0)
-        for mi, mem in enumerate(members):
-            base = _char(num, den, mem, 0.0)
-            k = len(base) - 2
-            d0 = _hurwitz_det(base, k)
-            for u in ucuts[mi]:
-                g.append(_hurwitz_det(_char(num, den, mem, tau * t_ref * u), k) / d0)
-                glb.append(TIGHTEN)
-        if req.delay_margin_min is not None and lams is not None:
-            kf = req.k_fraction if req.k_fraction is not None else 0.3
-            k_op = float(req.k) if req.k is not None else kf * tau * t_ref / lam
-            for theta in (req.delay_margin_min * dm_scale * f for f in (1 / 3, 2 / 3, 1.0)):
-                pn, pd = _pade_delay(theta)
-                for lm in lams:
-                    cp = _char(polymul(num, pn), polymul(den, pd), ([1.0], [1.0, 0.0]), k_op * float(lm))
-                    # Lienard-Chipart: positive coefficients and Delta_{N-1}, Delta_{N-3}, ... > 0
-                    nrm = ca.sqrt(sum(c * c for c in cp))
-                    for c in cp:
-                        g.append(c / nrm)
-                        glb.append(1e-12)
-                    for kk in range(len(cp) - 2, 0, -2):
-                        # Hurwitz determinants are homogeneous of degree kk in the coefficients
-                        g.append(_hurwitz_det(cp, kk) / nrm**kk)
-                        glb.append(1e-12)
-        nlp = {"x": z, "f": -tau, "g": ca.vertcat(*g)}
-        solver = ca.nlpsol("synth", "ipopt", nlp, _IPOPT)
+        nlp = _start_nlp(
+            req, par, members, ws, lam, lams if dm_on else None, len(cuts), [len(u) for u in ucuts]
+        )
+        pval = [t_ref, dm_scale, floor * (1 + 10 * TIGHTEN)]
+        pval += _slots(cuts, nlp.n_x, 0.0)
+        for mi, uc in enumerate(ucuts):
+            pval += _slots(uc, nlp.n_u[mi], 1.0)
+        lbg = list(nlp.lbg_fixed)
+        lbg[nlp.x_at : nlp.x_at + nlp.n_x] = _slot_bounds(len(cuts), nlp.n_x, 0.0)
+        for mi, uc in enumerate(ucuts):
+            lbg[nlp.u_at[mi] : nlp.u_at[mi] + nlp.n_u[mi]] = _slot_bounds(len(uc), nlp.n_u[mi], TIGHTEN)
+        solver = nlp.solver
         sol = solver(
             x0=list(th) + [tau0],
+            p=pval,
             lbx=list(lb_th) + [1e-6],
             ubx=list(ub_th) + [1e6],
-            lbg=glb,
-            ubg=[ca.inf] * len(glb),
+            lbg=lbg,
+            ubg=[ca.inf] * len(lbg),
         )
         st = solver.stats()
         it = st.get("iterations", {})
