@@ -74,6 +74,7 @@ PUBLIC_MODULES = (
     "nisynth.errors",
     "nisynth.problem",
     "nisynth.results",
+    "nisynth.tolerances",
 )
 
 

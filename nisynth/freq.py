@@ -28,6 +28,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .lti import LTISystem, freqresp
+from .tolerances import EPS
 
 __all__ = [
     "eig_error_bounds",
@@ -41,8 +42,6 @@ __all__ = [
     "freq_range",
     "certify_bracket",
 ]
-
-_EPS = float(np.finfo(float).eps)
 
 
 def eig_error_bounds(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -69,7 +68,7 @@ def eig_error_bounds(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     w, vl, vr = sla.eig(A, left=True, right=True)
     nrm = float(np.linalg.norm(A, 1))
     yx = np.abs(np.sum(vl.conj() * vr, axis=0)) / (np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0))
-    err = _EPS * max(nrm, 1e-300) / np.maximum(yx, 1e-300)
+    err = EPS * max(nrm, 1e-300) / np.maximum(yx, 1e-300)
     return w, err
 
 
@@ -304,7 +303,7 @@ def refine_locus(T: Callable[[np.ndarray], np.ndarray], c: tuple) -> tuple[float
     if fa * fb > 0:
         return c[0], c[1]
     wc = (
-        brentq(lambda x: branch(x).imag, wa, wb, xtol=1e-15 * wb, rtol=4 * _EPS)
+        brentq(lambda x: branch(x).imag, wa, wb, xtol=1e-15 * wb, rtol=4 * EPS)
         if fa * fb < 0
         else (wa if fa == 0 else wb)
     )
@@ -386,7 +385,7 @@ def newton_crossing(
         if knew <= 0:
             knew = k / 2
         sigma = 1j * lam.imag
-        done = abs(knew - k) <= 8 * _EPS * abs(k)
+        done = abs(knew - k) <= 8 * EPS * abs(k)
         k = knew
         if done:
             break

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.signal as ssig
 
+from . import tolerances
 from .errors import (
     DiscreteTimeError,
     ImproperError,
@@ -49,15 +50,9 @@ __all__ = [
     "ExactSISO",
     "exact_siso",
     "exact_matrices",
-    "DEFAULT_MINREAL_RTOL",
     "readonly",
     "reachable_basis",
 ]
-
-#: Relative tolerance of :func:`minreal`: a direction is declared uncontrollable
-#: (unobservable) when its singular value in the block-Krylov staircase is below this
-#: times the norm of the operator that produced it (B or C first, then A).
-DEFAULT_MINREAL_RTOL = 1e-9
 
 
 def readonly(a: Any, dtype: Any = float) -> np.ndarray:
@@ -653,7 +648,7 @@ class MinimalRealization:
         Eigenvalues of the removed unobservable (but controllable) modes.
     tol : float
         The threshold used: absolute when given to :func:`minreal`, else the relative
-        ``DEFAULT_MINREAL_RTOL`` applied per staircase step.
+        tolerance ``"lti.minreal_rtol"`` of :mod:`nisynth.tolerances` applied per staircase step.
     """
 
     system: LTISystem
@@ -729,7 +724,8 @@ def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
     ``scipy.linalg.matrix_balance``). The reachable subspace of (A, B) and then the observable
     subspace of the reduced (A, C) are computed with orthonormal block-Krylov bases (an
     orthogonal staircase). A new direction counts as unreachable/unobservable when its singular
-    value falls below ``tol`` (absolute) if given, else below ``DEFAULT_MINREAL_RTOL`` times the
+    value falls below ``tol`` (absolute) if given, else below the relative tolerance
+    ``"lti.minreal_rtol"`` (:mod:`nisynth.tolerances`, shipped 1e-9) times the
     norm of the operator that produced it (``||B||`` or ``||C||`` on the first step, ``||A||``
     on later ones): modes whose coupling is nine orders of magnitude below the data are hidden.
     The eigenvalues of every removed mode are returned, so that a caller can judge internal
@@ -743,8 +739,8 @@ def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
     system : model
         Anything :func:`as_system` accepts.
     tol : float, optional
-        Absolute singular-value threshold; default: the relative ``DEFAULT_MINREAL_RTOL`` per
-        staircase step.
+        Absolute singular-value threshold; default: the relative ``"lti.minreal_rtol"`` of
+        :mod:`nisynth.tolerances` per staircase step.
 
     Returns
     -------
@@ -756,7 +752,7 @@ def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
             sys,
             np.zeros(0, complex),
             np.zeros(0, complex),
-            float(DEFAULT_MINREAL_RTOL if tol is None else tol),
+            float(tolerances.get("lti.minreal_rtol") if tol is None else tol),
         )
     # diagonal similarity balancing first (scipy's LAPACK gebal, no permutation): companion
     # forms of badly scaled polynomials would otherwise lose genuine states to the threshold
@@ -764,7 +760,7 @@ def minreal(system: Any, tol: float | None = None) -> MinimalRealization:
     A = sys.A * (1.0 / scale)[:, None] * scale[None, :]
     B = sys.B / scale[:, None]
     C = sys.C * scale[None, :]
-    rtol = DEFAULT_MINREAL_RTOL
+    rtol = tolerances.get("lti.minreal_rtol")
     U = reachable_basis(A, B, rtol, tol)
     Up = _complement(U)
     unc = np.linalg.eigvals(Up.T @ A @ Up) if Up.shape[1] else np.zeros(0, complex)

@@ -35,6 +35,7 @@ KERNEL = (
     "nisynth.poly",
     "nisynth.network",
     "nisynth.results",
+    "nisynth.tolerances",
 )
 
 #: the stage packages and modules: they build on the kernel, never the other way round

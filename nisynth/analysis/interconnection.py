@@ -69,6 +69,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from .. import tolerances
 from ..certify import certify
 from ..certify.certificate import Check
 from ..errors import ShapeError
@@ -92,10 +93,6 @@ GUARDIAN_MAX_STATES = 30
 LMI_MAX_STATES = 40
 #: SISO loops up to this closed-loop order are analysed in exact rational arithmetic
 EXACT_MAX_STATES = 40
-#: candidate gains below this fraction of the largest one are open-loop axis modes (gain 0)
-ZERO_GAIN_RTOL = 1e-9
-#: relative width of the certified alpha* bracket
-ALPHA_RTOL = 1e-9
 
 THEOREMS = {
     "lanzon-petersen-2008": "Lanzon & Petersen 2008 (IEEE TAC 53(4)): G NI and stable, C SNI, "
@@ -356,7 +353,8 @@ def _alpha_from_candidates(
 
     # a candidate at (numerically) zero gain is an open-loop imaginary-axis mode, not a crossing
     top = max(cands, default=1.0)
-    edges = [0.0] + [c for c in cands if c > ZERO_GAIN_RTOL * max(top, 1.0)] + [math.inf]
+    zero = tolerances.get("interconnection.zero_gain_rtol") * max(top, 1.0)
+    edges = [0.0] + [c for c in cands if c > zero] + [math.inf]
     statuses = []
     for a, b in zip(edges[:-1], edges[1:]):
         rep = b / 2 if a == 0 else (2 * a if not math.isfinite(b) else math.sqrt(a * b))
@@ -468,7 +466,7 @@ def _posdef_exact(M) -> bool:
 
 # ========================================================================== main entry
 def feedback_stability(
-    G: Any, C: Any, *, method: str = "auto", rtol: float = ALPHA_RTOL
+    G: Any, C: Any, *, method: str = "auto", rtol: float | None = None
 ) -> FeedbackStability:
     """Internal stability, NI theorem and gain limit of the positive-feedback loop ``u = C y``, ``y = G u``.
 
@@ -482,8 +480,9 @@ def feedback_stability(
         Method of the NI / SNI certificates of the hypotheses (``"auto"``: nisynth's default,
         except MIMO models with more than ``nisynth.analysis.interconnection.LMI_MAX_STATES`` (40)
         states, which use ``"spectral"``).
-    rtol : float
-        Relative width of the certified ``alpha*`` bracket.
+    rtol : float, optional
+        Relative width of the certified ``alpha*`` bracket; default the tolerance
+        ``"interconnection.alpha_rtol"`` of :mod:`nisynth.tolerances` (shipped 1e-9).
 
     Returns
     -------
@@ -491,6 +490,8 @@ def feedback_stability(
         Verdict, theorem, ``alpha*``, NI robustness bound, checks and witnesses. The mathematics
         and its sources are in the module docstring of ``nisynth.analysis.interconnection``.
     """
+    if rtol is None:
+        rtol = tolerances.get("interconnection.alpha_rtol")
     Gs, Cs = _pair(G, C)
     checks: list[Check] = []
     lost: list[str] = []

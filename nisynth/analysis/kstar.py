@@ -64,6 +64,7 @@ from ..lti import LTISystem, as_system, freqresp
 from ..lti import readonly as _ro
 from ..poly import even_odd_fmpq, fmpq_poly_hi, fractions_hi, routh_column
 from ..results import Result, to_jsonable
+from ..tolerances import EPS
 
 __all__ = [
     "KStar",
@@ -81,7 +82,6 @@ __all__ = [
 DENSE_EIG_MAX = 3000
 #: a sparse L_M up to this size gets the dense lambda_max bracket (above: no densification)
 _DENSE_LAM_MAX = 1000
-_EPS = float(np.finfo(float).eps)
 _PREC = 160  # bits of the Arb computations
 
 
@@ -143,7 +143,7 @@ def _lam_dense(LM: np.ndarray) -> tuple[float, float, float, str]:
     theta = float(v @ LM @ v / (v @ v))
     r = float(np.linalg.norm(LM @ v - theta * v) / np.linalg.norm(v))
     nrm = float(np.abs(LM).sum(axis=1).max())
-    pad = 4 * (LM.shape[0] + 1) * _EPS * nrm
+    pad = 4 * (LM.shape[0] + 1) * EPS * nrm
     lo = theta - r - pad
     hi = max(theta, float(w[-1])) + r + 2 * pad
     for _ in range(30):

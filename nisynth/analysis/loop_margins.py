@@ -41,17 +41,14 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import brentq, minimize_scalar
 
+from .. import tolerances
 from ..errors import ArgumentError, ModelError, NotSquareError
 from ..lti import LTISystem, as_system, minreal, readonly
 from ..results import Result, to_jsonable
 
-__all__ = ["Crossing", "LoopMargins", "loop_margins", "DEFAULT_RTOL"]
+__all__ = ["Crossing", "LoopMargins", "loop_margins"]
 
-#: default relative tolerance (acceptance of a polished crossing, tangency, stability tests)
-DEFAULT_RTOL = 1e-9
-#: eigenvalues with ``|Re z| <= AXIS_RTOL |z|`` are treated as imaginary-axis candidates
-AXIS_RTOL = 1e-3
-_EPS = np.finfo(float).eps
+from ..tolerances import EPS as _EPS
 
 
 # --------------------------------------------------------------------------- results
@@ -298,7 +295,7 @@ def _unit_realization(A, B, C, d):
 def _candidates(zeros: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Imaginary parts (> 0) and real parts of the eigenvalues near the imaginary axis."""
     z = zeros[np.isfinite(zeros)]
-    keep = (z.imag > 0) & (np.abs(z.real) <= AXIS_RTOL * np.abs(z))
+    keep = (z.imag > 0) & (np.abs(z.real) <= tolerances.get("margins.axis_rtol") * np.abs(z))
     order = np.argsort(z.imag[keep])
     return z.imag[keep][order], z.real[keep][order]
 
@@ -491,7 +488,7 @@ def _is_stable(poles: np.ndarray, scale: float, rtol: float) -> tuple[bool, bool
 
 
 # ------------------------------------------------------------------ real crossings
-def real_axis_crossings(A, B, C, d, rtol: float = DEFAULT_RTOL) -> list[tuple[float, float, str]]:
+def real_axis_crossings(A, B, C, d, rtol: float | None = None) -> list[tuple[float, float, str]]:
     """Frequencies ``w > 0`` with ``Im L(jw) = 0`` (``L(jw)`` finite and nonzero).
 
     Parameters
@@ -500,8 +497,9 @@ def real_axis_crossings(A, B, C, d, rtol: float = DEFAULT_RTOL) -> list[tuple[fl
         Realization of the SISO loop (preferably minimal and balanced).
     d : float
         Feedthrough ``L(inf)``.
-    rtol : float
-        Acceptance tolerance on ``|sin arg L(jw)|`` at a polished root.
+    rtol : float, optional
+        Acceptance tolerance on ``|sin arg L(jw)|`` at a polished root; default the tolerance
+        ``"margins.rtol"`` of :mod:`nisynth.tolerances`.
 
     Returns
     -------
@@ -514,6 +512,8 @@ def real_axis_crossings(A, B, C, d, rtol: float = DEFAULT_RTOL) -> list[tuple[fl
             r = v.imag / np.abs(v)
         return np.where(np.isfinite(v), r, np.nan)
 
+    if rtol is None:
+        rtol = tolerances.get("margins.rtol")
     return _polished_crossings(
         A, B, C, d, _phi_realization(A, B, C), fun, lambda v, tol: abs(v.imag) <= tol * abs(v), rtol
     )
@@ -615,7 +615,7 @@ def _degenerate(A, B, C, d, kind: str) -> bool:
 
 
 # --------------------------------------------------------------------------- driver
-def loop_margins(L: Any, *, rtol: float = DEFAULT_RTOL) -> LoopMargins:
+def loop_margins(L: Any, *, rtol: float | None = None) -> LoopMargins:
     """Exact gain, phase, delay and stability margins of a SISO loop, with all crossings.
 
     Parameters
@@ -623,10 +623,11 @@ def loop_margins(L: Any, *, rtol: float = DEFAULT_RTOL) -> LoopMargins:
     L : model
         Any continuous-time SISO model accepted by :func:`nisynth.lti.as_system` (proper;
         stable or unstable; poles at the origin and on the imaginary axis allowed).
-    rtol : float
+    rtol : float, optional
         Relative tolerance: acceptance of a polished crossing (``|sin arg L|`` or
         ``|log|L||`` at the root), tangential contacts, convergence of the level-set
-        iteration and the closed-loop stability decision (``max Re p < -rtol max(1, ||A||)``).
+        iteration and the closed-loop stability decision (``max Re p < -rtol max(1, ||A||)``);
+        default the tolerance ``"margins.rtol"`` of :mod:`nisynth.tolerances` (shipped 1e-9).
 
     Returns
     -------
@@ -655,6 +656,8 @@ def loop_margins(L: Any, *, rtol: float = DEFAULT_RTOL) -> LoopMargins:
     ArgumentError
         If ``rtol`` is not in ``(0, 1e-2]``.
     """
+    if rtol is None:
+        rtol = tolerances.get("margins.rtol")
     if not (isinstance(rtol, (int, float)) and 0 < rtol <= 1e-2):
         raise ArgumentError(f"rtol = {rtol!r} must be a float in (0, 1e-2]")
     sys0 = as_system(L)

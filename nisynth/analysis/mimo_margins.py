@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import tolerances
 from ..errors import ModelError, NotSquareError
 from ..lti import LTISystem, as_system
 from ..results import Result, to_jsonable
@@ -242,7 +243,7 @@ def _channel_loop(s: LTISystem, i: int) -> LTISystem:
     return as_system((A, b, c, d))
 
 
-def mimo_loop_margins(L: Any, *, rtol: float = 1e-9) -> MIMOLoopMargins:
+def mimo_loop_margins(L: Any, *, rtol: float | None = None) -> MIMOLoopMargins:
     """Loop-at-a-time classical margins and disk margins of a square MIMO loop.
 
     Parameters
@@ -250,13 +251,16 @@ def mimo_loop_margins(L: Any, *, rtol: float = 1e-9) -> MIMOLoopMargins:
     L : model
         Square ``m x m`` loop transfer (anything :func:`nisynth.as_system` accepts), unity
         negative feedback.
-    rtol : float
-        Passed to the SISO analysis of each channel loop.
+    rtol : float, optional
+        Passed to the SISO analysis of each channel loop, and the relative stability test of the
+        closed loop; default the tolerance ``"margins.rtol"`` of :mod:`nisynth.tolerances`.
 
     Returns
     -------
     MIMOLoopMargins
     """
+    if rtol is None:
+        rtol = tolerances.get("margins.rtol")
     s = as_system(L)
     if not s.is_square:
         raise NotSquareError(f"L has {s.m} inputs and {s.p} outputs; margins need a square loop")

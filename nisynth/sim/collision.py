@@ -13,7 +13,8 @@
 How the barrier QP is solved — always the centralised QP above (no decentralised
 approximation); what is exact and what is not:
 
-1. Nothing to do (exact): when the nominal input satisfies every constraint (to ``1e-12``) it is
+1. Nothing to do (exact): when the nominal input satisfies every constraint (to the tolerance
+   ``"sim.cbf_tol"`` of :mod:`nisynth.tolerances`, shipped ``1e-12``) it is
    the solution; this is checked for all close pairs at once.
 2. Working set: the violated constraints plus those active at the previous control instant
    (warm start, kept by the simulation loop); constraints that the correction violates join it
@@ -33,7 +34,7 @@ approximation); what is exact and what is not:
      default tolerances (about ``1e-8``), as the whole QP was solved before.
 
    The result is accepted only if, on the exactly solved clusters, the KKT conditions of the
-   QP hold at it (every constraint satisfied to ``1e-12``, ``lambda >= 0``, complementary
+   QP hold at it (every constraint satisfied to ``"sim.cbf_tol"``, ``lambda >= 0``, complementary
    slackness to ``1e-9``; stationarity holds by construction): it is then the QP's unique
    minimiser to rounding.
 4. Fallback: if that does not settle, the whole QP goes to Clarabel as before; a Clarabel
@@ -53,10 +54,9 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import pdist
 
-__all__ = ["close_pairs", "repulsion", "cbf_filter", "NeighbourList"]
+from .. import tolerances
 
-#: absolute tolerance of a satisfied barrier constraint (as in the nominal check)
-CBF_TOL = 1e-12
+__all__ = ["close_pairs", "repulsion", "cbf_filter", "NeighbourList"]
 
 
 def close_pairs(p: np.ndarray, radius: float) -> np.ndarray:
@@ -200,7 +200,7 @@ def cbf_filter(
     uj = u_nom[j] if mj.all() else np.where(mj[:, None], u_nom[j], 0)
     lhs = 2 * ((dp * (ui - uj)).sum(1))
     b = -gamma * hval
-    if np.all(lhs >= b - CBF_TOL):
+    if np.all(lhs >= b - tolerances.get("sim.cbf_tol")):
         return u_nom, None
     agents = np.unique(np.concatenate([i[mi], j[mj]]))
     if method == "auto":
@@ -242,8 +242,9 @@ def _active_set(
     not settle (the caller then solves the whole QP with Clarabel). ``warm``: constraints
     active at the previous instant — added to the first working set and the first guess of
     the active set."""
+    tol = tolerances.get("sim.cbf_tol")
     r = b - lhs  # residuals at the nominal input: > 0 violated
-    work = r > CBF_TOL
+    work = r > tol
     if warm is not None:
         work |= warm
     guess = work.copy()
@@ -270,7 +271,7 @@ def _active_set(
         ui = u[i] if mi.all() else np.where(mi[:, None], u[i], 0)
         uj = u[j] if mj.all() else np.where(mj[:, None], u[j], 0)
         slack = 2 * ((dp * (ui - uj)).sum(1)) - b
-        viol = slack < -CBF_TOL
+        viol = slack < -tol
         viol[S[approx]] = False  # Clarabel's clusters: its own tolerance, as before
         if not viol.any():
             # exact clusters: the KKT conditions of the QP — feasibility (above), lambda >= 0,
@@ -406,13 +407,15 @@ def _clarabel_ldp(A: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return np.asarray(sol.x), np.asarray(sol.z)
 
 
-def _pdas(Q: np.ndarray, c: np.ndarray, guess: np.ndarray, tol: float = CBF_TOL, max_iter: int = 12):
+def _pdas(Q: np.ndarray, c: np.ndarray, guess: np.ndarray, tol: float | None = None, max_iter: int = 12):
     """``argmin_{x >= 0} 1/2 x^T Q x - c^T x`` by the primal-dual active-set iteration from
     the guessed positive set: solve on ``P``, then ``P <- {k in P: x_k > 0} | {k not in P:
     (Qx - c)_k < 0}``; a fixed point satisfies the KKT conditions (exact). None when it cycles,
     meets a singular block or does not settle in ``max_iter`` solves."""
     from scipy.linalg.lapack import dposv
 
+    if tol is None:
+        tol = tolerances.get("sim.cbf_tol")
     P = guess | (c > tol)
     seen = set()
     x = np.zeros(len(c))

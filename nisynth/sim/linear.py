@@ -17,7 +17,8 @@ matrix exponentials of the closed loop — no Runge-Kutta:
   ``F(L_M)`` with ``F(lam) = expm(h (A_0 + k lam E))``, expanded in Chebyshev polynomials of
   L_M over a Gershgorin interval containing its spectrum and applied with sparse products,
   in blocks of up to 64 output steps (the truncated expansions are checked against ``expm`` to
-  ``CHEB_TOL``; for the reference controller at h = 0.01 s, blocks of 64 steps need degree 5).
+  the tolerance ``"sim.chebyshev_tol"`` of :mod:`nisynth.tolerances`; for the reference
+  controller at h = 0.01 s, blocks of 64 steps need degree 5).
   Memory linear in M.
 * ``general`` (anything else: frozen agents, heterogeneous uncertainty, MIMO C): the sparse
   closed loop ``A = blkdiag(A_i) + blkdiag(Bw_i)(L_M (x) I_2) blkdiag(Ce_i)`` augmented with
@@ -44,6 +45,7 @@ import scipy.linalg as sla
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
+from .. import tolerances
 from ..errors import ModelError, NisynthError
 from .agents import Blocks, agent_blocks, controller_matrices
 from .events import ACTIVE, FROZEN, Config
@@ -59,8 +61,6 @@ DENSE_EIG_MAX = 3000
 #: mapping the modal outputs back); larger identical teams with a common gain use the
 #: Chebyshev path, everything else the sparse path (memory linear in M for both)
 MODAL_MAX = 200
-#: relative accuracy demanded of the Chebyshev expansion of the one-step transition map
-CHEB_TOL = 1e-13
 
 
 @dataclass
@@ -653,7 +653,7 @@ def _cheb_ok(cfg: Config, scn: Any, tgrid: np.ndarray, notes: list) -> bool:
         return False
     S = _cheb_setup(cfg, scn)
     c, err = _cheb_coeffs(S["A0"], S["E"], S["a"], S["b"], float(tgrid[1] - tgrid[0]))
-    if err > CHEB_TOL:
+    if err > tolerances.get("sim.chebyshev_tol"):
         notes.append(f"Chebyshev expansion not accurate enough (error {err:.2g}); sparse path used.")
         return False
     return True
@@ -665,7 +665,7 @@ def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, sink, notes) -> di
     (B <= 64) every ``F_r``, r = 0..B, is expanded in Chebyshev polynomials of L_M over
     ``[0, max_i sum_j |(L_M)_ij|]`` (it contains the spectrum of ``L_M >= 0``, Gershgorin),
     truncated where two consecutive coefficients reach the rounding floor (1e-15 of the
-    largest) and checked against ``expm`` at 33 points for every r (``CHEB_TOL``, else B is
+    largest) and checked against ``expm`` at 33 points for every r (``"sim.chebyshev_tol"``, else B is
     halved). One three-term recurrence per block (sparse products with L_M) then gives all B
     outputs by one dense product — memory linear in M."""
     mem = cfg.members
@@ -729,7 +729,7 @@ def _cheb(cfg, scn, st, t0, t1, tgrid, e_start, v, want_ctrl, sink, notes) -> di
             B = min(64, T)
             while True:
                 cb, err = _cheb_block(A0, E, a, b, h, B)
-                if (cb.shape[1] <= 21 and err <= CHEB_TOL) or B == 1:
+                if (cb.shape[1] <= 21 and err <= tolerances.get("sim.chebyshev_tol")) or B == 1:
                     break
                 B //= 2
             notes.append(

@@ -57,6 +57,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import tolerances
 from ..analysis.kstar import scalar_stable_set
 from ..poly import frequency_polys_list, polymul, strip_leading_zeros
 from .parametrize import Parametrization, peval
@@ -64,7 +65,7 @@ from .requirements import Requirements, strictness
 
 __all__ = ["StartResult", "optimize_start", "scalar_gm", "optimize_derivative_free", "sos_numerator"]
 
-_IPOPT = {
+_IPOPT: dict[str, Any] = {
     "ipopt.print_level": 0,
     "print_time": False,
     "ipopt.sb": "yes",
@@ -165,7 +166,7 @@ def _char(num: list, den: list, mem: tuple, g: Any) -> list:
     return [b + g * a for a, b in zip(A, B)]
 
 
-def _pade_delay(T: float) -> tuple[list, list]:
+def _pade_delay(T: Any) -> tuple[list, list]:
     """(2,2) Pade approximant of ``e^{-sT}``: numerator, denominator (highest power first)."""
     return [T * T / 12, -T / 2, 1.0], [T * T / 12, T / 2, 1.0]
 
@@ -270,6 +271,7 @@ def _start_nlp(
             glb.append(TIGHTEN)
         off += n_u[mi]
     if lams is not None:
+        T = float(req.delay_margin_min) if req.delay_margin_min is not None else 0.0
         kf = req.k_fraction if req.k_fraction is not None else 0.3
         k_op = float(req.k) if req.k is not None else kf * tau * t_ref / lam
         theta, kl = ca.SX.sym("theta"), ca.SX.sym("kl")
@@ -283,7 +285,7 @@ def _start_nlp(
         lcf = ca.Function("lc", [z, theta, kl], [ca.vertcat(*lc)])
         for f in (1 / 3, 2 / 3, 1.0):
             for lm in lams:
-                v = lcf(z, req.delay_margin_min * dm_scale * f, k_op * float(lm))
+                v = lcf(z, T * dm_scale * f, k_op * float(lm))
                 g += [v[i] for i in range(len(lc))]
                 glb += [1e-12] * len(lc)
     prob = {"x": z, "p": p, "f": -tau, "g": ca.vertcat(*g)}
@@ -428,10 +430,9 @@ def _decay(num: np.ndarray, den: np.ndarray, k: float, lams: np.ndarray) -> floa
     return -worst
 
 
-#: stopping rule of the derivative-free search (see :func:`optimize_derivative_free`)
-DF_XATOL = 1e-6  # simplex diameter, in units of the scaled parameters (1 = the start's magnitude)
-DF_FTOL = 1e-9  # relative objective change of the best vertex
-DF_RESTART_TOL = 1e-7  # a restart that improves the best value by less than this (relative) ends the search
+#: stopping rule of the derivative-free search (see :func:`optimize_derivative_free`); its
+#: tolerances are ``"synthesis.df_xatol"``, ``"synthesis.df_ftol"`` and
+#: ``"synthesis.df_restart_tol"`` of :mod:`nisynth.tolerances`
 DF_MAX_RESTARTS = 6
 DF_MAXFEV = 400  # objective evaluations per Nelder-Mead run
 
@@ -458,9 +459,10 @@ def optimize_derivative_free(
        constraint ``g_i(theta) >= 0`` (region, strictness floor, ``k > 0`` stabilising,
        ``kstar_min``) is given the value ``+inf`` -- by :func:`scipy.optimize.minimize` with
        ``method="Nelder-Mead"``, an explicit initial simplex of radius ``rho`` around the best point
-       and the tolerances ``xatol = DF_XATOL``, ``fatol = DF_FTOL``, at most ``DF_MAXFEV``
+       and the tolerances ``xatol`` = ``"synthesis.df_xatol"``, ``fatol`` = ``"synthesis.df_ftol"``
+       (:mod:`nisynth.tolerances`), at most ``DF_MAXFEV``
        evaluations. The run is restarted from its best point with a fresh simplex of radius
-       ``rho / 2`` until a restart improves the best value by less than ``DF_RESTART_TOL``
+       ``rho / 2`` until a restart improves the best value by less than ``"synthesis.df_restart_tol"``
        (relative) or ``DF_MAX_RESTARTS`` restarts are used (restarts remove the simplex collapse
        that Nelder--Mead is known for on nonsmooth max-min objectives).
 
@@ -480,6 +482,7 @@ def optimize_derivative_free(
     t0 = time.perf_counter()
     res = StartResult(start, np.array(th0, float), -math.inf, False, "not solved")
     lb, ub = par.bounds()
+    assert req.k is not None  # Requirements refuses ni_margin / decay without an operating gain k
     k = float(req.k)
     scale = np.maximum(np.abs(th0), 1e-3)
 
@@ -513,8 +516,8 @@ def optimize_derivative_free(
         g.append(kst / k - 1.0 - 1e-6)  # the operating gain must be stabilising
         if req.kstar_min is not None:
             g.append(kst / req.kstar_min - 1.0)
-        g = np.array(g, float)
-        return np.where(np.isfinite(g), g, -1.0)
+        gv = np.array(g, float)
+        return np.where(np.isfinite(gv), gv, -1.0)
 
     def violation(u: np.ndarray) -> float:
         return float(max(0.0, -np.min(cons(u))))
@@ -548,7 +551,7 @@ def optimize_derivative_free(
             method="Nelder-Mead",
             options={
                 "initial_simplex": simplex,
-                "xatol": DF_XATOL,
+                "xatol": tolerances.get("synthesis.df_xatol"),
                 "fatol": fatol,
                 "maxfev": DF_MAXFEV,
                 "adaptive": n > 4,
@@ -566,7 +569,7 @@ def optimize_derivative_free(
                 u_best, f_best = np.array(out.x, float), f_new
             if stop_at is not None and f_best <= stop_at:
                 break
-            if not improved or gain < DF_RESTART_TOL:
+            if not improved or gain < tolerances.get("synthesis.df_restart_tol"):
                 break
             rho *= 0.5
         return u_best, f_best, n_restarts
@@ -591,7 +594,7 @@ def optimize_derivative_free(
             res.wall = time.perf_counter() - t0
             return res
     f0 = barrier(u)
-    u, f_best, n_restarts = search(barrier, u, f0, DF_FTOL)
+    u, f_best, n_restarts = search(barrier, u, f0, tolerances.get("synthesis.df_ftol"))
     th = unpack(u)
     res.theta = th
     res.ok = bool(violation(u) == 0.0 and math.isfinite(f_best))
