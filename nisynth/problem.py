@@ -18,6 +18,9 @@ omit::
                    [plant]: objective = "min_damping", family, order, dc_loop_gain_max, band,
                    n_starts, seed -- nisynth.synthesis.plant)
     [campaign]     scenario sweeps: grid / seeded random  (parsed by nisynth.campaigns)
+    [validation]   problems = ["other.toml", ...] (relative to this file), uncertain_agents: the
+                   synthesized controller is simulated beside the reference on their scenarios
+                   (nisynth.synthesis.validate)
 
 Unknown tables and keys, and bad values, raise :class:`nisynth.errors.ProblemError` naming the
 file, the table and the key. Only this module (with ``report.py`` and ``cli.py``) touches files.
@@ -76,6 +79,7 @@ SECTIONS = (
     *SIM_SECTIONS,
     "requirements",
     "campaign",
+    "validation",
 )
 
 #: default memory limit (bytes) of :func:`load_problem`; ``NISYNTH_MEMORY_LIMIT`` overrides it
@@ -106,6 +110,16 @@ class AnalysisSpec:
     k_fraction: float | None = None
     velocity: tuple[float, float] | None = None
     allow_unstable: bool = False
+
+
+@dataclass(frozen=True)
+class ValidationSpec:
+    """``[validation]``: the problems (loaded) on whose scenarios a synthesized controller is
+    simulated beside the reference, and whether the slowest member of an actuator-lag family
+    is simulated too."""
+
+    problems: tuple = ()
+    uncertain_agents: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,6 +165,8 @@ class Problem:
     plant : LTISystem or None
         The NI plant of a ``[plant]`` section: the problem is then the positive-feedback loop
         ``u = C y``, ``y = G u`` (:func:`nisynth.feedback_stability`) instead of a formation.
+    validation : ValidationSpec or None
+        The ``[validation]`` section: problems whose scenarios validate a synthesized controller.
     """
 
     name: str
@@ -167,6 +183,7 @@ class Problem:
     campaign: Any = None
     _built: dict = field(default_factory=dict, repr=False)
     plant: Any = None
+    validation: ValidationSpec | None = None
 
     @property
     def has_scenario(self) -> bool:
@@ -330,6 +347,71 @@ def _certify_spec(table: dict, file: str | None) -> CertifySpec:
                 key="methods",
             )
     return CertifySpec(tuple(props), tuple(methods))
+
+
+def _validation_spec(table: Any, file: str | None, memory_limit: Any) -> ValidationSpec:
+    """Parse ``[validation]``, loading each named problem (relative paths are taken relative to
+    ``file``); each must have simulation tables and no ``[validation]`` of its own."""
+    t = _keys(table, ("problems", "uncertain_agents"), "validation", file)
+    files = t.get("problems")
+    if not isinstance(files, list) or not files or not all(isinstance(f, str) and f for f in files):
+        raise ProblemError(
+            f"must be a non-empty list of problem file names, got {files!r}",
+            file=file,
+            section="validation",
+            key="problems",
+        )
+    unc = t.get("uncertain_agents", True)
+    if not isinstance(unc, bool):
+        raise ProblemError(
+            f"must be true or false, got {unc!r}", file=file, section="validation", key="uncertain_agents"
+        )
+    base = Path(file).parent if file else Path.cwd()
+    loaded = []
+    for name in files:
+        path = Path(name) if Path(name).is_absolute() else base / name
+        if not path.is_file():
+            raise ProblemError(
+                f"validation problem {name!r} not found (looked for {path})",
+                file=file,
+                section="validation",
+                key="problems",
+            )
+        try:
+            with path.open("rb") as fh:
+                doc = tomllib.load(fh)
+        except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ProblemError(
+                f"validation problem {name!r} cannot be read: {exc}",
+                file=file,
+                section="validation",
+                key="problems",
+            ) from exc
+        if "validation" in doc:
+            raise ProblemError(
+                f"validation problem {name!r} has a [validation] section of its own; a validation "
+                "problem only provides scenarios",
+                file=file,
+                section="validation",
+                key="problems",
+            )
+        sub = parse_problem(doc, path=path, memory_limit=memory_limit)
+        if not sub.has_scenario:
+            raise ProblemError(
+                f"validation problem {name!r} has no simulation tables ([formation], [simulation], ...)",
+                file=file,
+                section="validation",
+                key="problems",
+            )
+        if sub.controller is None or sub.controller.m != 1:
+            raise ProblemError(
+                f"validation problem {name!r} needs a SISO [controller] (the reference it is compared with)",
+                file=file,
+                section="validation",
+                key="problems",
+            )
+        loaded.append(sub)
+    return ValidationSpec(tuple(loaded), unc)
 
 
 def _analysis_spec(table: dict, file: str | None) -> AnalysisSpec:
@@ -612,6 +694,16 @@ def parse_problem(doc: dict, *, path: str | Path | None = None, memory_limit: An
             reference=controller,
             scenario=built.get("scenario"),
         )
+    validation = None
+    if "validation" in doc:
+        if requirements is None or plant is not None:
+            raise ProblemError(
+                "[validation] simulates a synthesized formation controller: the problem needs "
+                "[requirements] for a formation ([network]), not for a [plant]",
+                file=file,
+                section="validation",
+            )
+        validation = _validation_spec(doc["validation"], file, memory_limit)
     name = str(meta.get("name") or (Path(file).stem if file else "problem"))
     return Problem(
         name,
@@ -628,6 +720,7 @@ def parse_problem(doc: dict, *, path: str | Path | None = None, memory_limit: An
         campaign=campaign,
         _built=built,
         plant=plant,
+        validation=validation,
     )
 
 

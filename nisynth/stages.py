@@ -42,7 +42,7 @@ def _problems_dir() -> Path:
     return next((c for c in candidates if (c / DEFAULT_PROBLEMS[0]).is_file()), candidates[0])
 
 
-DEFAULT_PROBLEMS = ("paper_experiment1.toml", "paper_experiment2.toml")
+DEFAULT_PROBLEMS = ("paper_experiment1.toml", "paper_experiment2.toml", "synth_max_kstar.toml")
 #: the shipped problem files (see :func:`_problems_dir`)
 PROBLEMS_DIR = _problems_dir()
 
@@ -589,6 +589,15 @@ def synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> d
     if isinstance(prob.requirements, PlantRequirements):
         return _plant_synthesize_stage(prob, out, progress=progress)
     des = synthesize(prob.requirements, progress=progress)
+    spec = getattr(prob, "validation", None)
+    if spec is not None and des.controller is not None:
+        import dataclasses
+
+        from .synthesis.validate import validate
+
+        des = dataclasses.replace(
+            des, validation=validate(des, spec.problems, uncertain_agents=spec.uncertain_agents)
+        )
     summary = [{"quantity": "synthesis status", "value": des.status, "method": des.reason}]
     if des.controller is not None:
         summary += [
@@ -625,7 +634,16 @@ def synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> d
                     "method": des.robustness_basis,
                 }
             )
+    page = ""
     figures = {}
+    if des.validation is not None:
+        summary += _validation_summary(des.validation)
+        page = _validation_html(des.validation)
+        figures["validation"] = (
+            des.validation.plot(),
+            "Validation by simulation: worst formation error of the reference controller (dashed) and "
+            "the design (solid) on each validation scenario, each at its own operating gain",
+        )
     if des.history:
         import matplotlib.pyplot as plt
 
@@ -647,9 +665,54 @@ def synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> d
         "result": des,
         "json": des.to_dict(),
         "text": des.explain(),
+        "html": page,
         "summary": summary,
         "figures": figures,
     }
+
+
+def _validation_summary(val: Any) -> list[dict]:
+    """Summary rows of a validation: settling time and final error, reference -> design."""
+
+    def fmt(v: Any, unit: str) -> str:
+        return "not settled" if v is None else f"{v:.4g} {unit}"
+
+    rows = []
+    for ref, des in val.pairs():
+        where = f"{ref.problem} [{ref.scenario}]"
+        rows.append(
+            {
+                "quantity": f"validation {where}: settling time, reference -> design",
+                "value": f"{fmt(ref.settling_time, 's')} -> {fmt(des.settling_time, 's')}",
+                "method": f"simulated, each controller at {ref.gain_rule}",
+            }
+        )
+        rows.append(
+            {
+                "quantity": f"validation {where}: final formation error, reference -> design",
+                "value": f"{fmt(ref.final_error, 'm')} -> {fmt(des.final_error, 'm')}",
+                "method": "worst robot at the end of the run",
+            }
+        )
+    return rows
+
+
+def _validation_html(val: Any) -> str:
+    """The validation table (reference beside design per scenario) as HTML."""
+    import html as _html
+
+    def cell(v: Any) -> str:
+        if v is None:
+            return "not settled"
+        return f"{v:.4g}" if isinstance(v, float) else _html.escape(str(v))
+
+    head = "<tr><th>scenario</th><th>quantity</th><th>reference</th><th>design</th></tr>"
+    body = "".join(
+        f"<tr><td>{_html.escape(r['problem'])} [{_html.escape(r['scenario'])}]</td>"
+        f"<td>{_html.escape(r['quantity'])}</td><td>{cell(r['reference'])}</td><td>{cell(r['design'])}</td></tr>"
+        for r in val.table()
+    )
+    return f"<h4>Validation by simulation</h4><table>{head}{body}</table>"
 
 
 def _plant_synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> dict:

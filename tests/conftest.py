@@ -40,11 +40,10 @@ def shipped_design():
     return get
 
 
-@pytest.fixture
-def share_synthesis(monkeypatch, shipped_design):
-    """Make ``synthesize`` of a shipped problem return the session's design of that problem, for
-    tests of what is built around a synthesis (the README's code and commands, the report's JSON);
-    the optimizer run itself is checked by test_synthesis."""
+@pytest.fixture(scope="session")
+def synthesis_sharer(shipped_design):
+    """``apply(monkeypatch)``: make ``synthesize`` of a shipped problem return the session's design of
+    that problem (any other requirements are synthesized as usual). For fixtures of any scope."""
     from pathlib import Path
 
     import nisynth
@@ -59,5 +58,16 @@ def share_synthesis(monkeypatch, shipped_design):
             return shipped_design(name)
         return real(req, **kw)
 
-    monkeypatch.setattr(nisynth.synthesis, "synthesize", cached)
-    monkeypatch.setattr(nisynth, "synthesize", cached)
+    def apply(mp) -> None:
+        mp.setattr(nisynth.synthesis, "synthesize", cached)
+        mp.setattr(nisynth, "synthesize", cached)
+
+    return apply
+
+
+@pytest.fixture
+def share_synthesis(monkeypatch, synthesis_sharer):
+    """Make ``synthesize`` of a shipped problem return the session's design of that problem, for
+    tests of what is built around a synthesis (the README's code and commands, the report's JSON);
+    the optimizer run itself is checked by test_synthesis."""
+    synthesis_sharer(monkeypatch)

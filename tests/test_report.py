@@ -40,9 +40,13 @@ class _Collect(HTMLParser):
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
+def report(tmp_path_factory, synthesis_sharer):
+    """The main job's report on the shipped defaults (the synthesis is the session's design of the
+    shipped problem; the optimizer itself is checked by test_synthesis)."""
     out = tmp_path_factory.mktemp("report")
-    res = run_report(default_problem_files(), out, progress=False)
+    with pytest.MonkeyPatch.context() as mp:
+        synthesis_sharer(mp)
+        res = run_report(default_problem_files(), out, progress=False)
     return out, res
 
 

@@ -475,3 +475,111 @@ def test_cached_nlp_constraints_equal_the_direct_formulas(prob):
         assert g[nlp.u_at[0] + i] == pytest.approx(direct, rel=1e-9, abs=1e-12)
     lbg = opt._slot_bounds(3, nlp.n_x, 0.0)
     assert lbg[:3] == [0.0] * 3 and all(b == -math.inf for b in lbg[3:])
+
+
+# ------------------------------------------------------------------- validation by simulation
+@pytest.fixture(scope="module")
+def validation(shipped_design):
+    from nisynth.synthesis import validate
+
+    probs = [
+        ni.load_problem(ROOT / "problems" / f) for f in ("paper_experiment1.toml", "paper_experiment2.toml")
+    ]
+    return (
+        shipped_design("synth_max_kstar.toml"),
+        probs,
+        validate(shipped_design("synth_max_kstar.toml"), probs),
+    )
+
+
+def _ramp_lag(C, prob, k):
+    """Predicted steady ramp-tracking error of the worst robot (exact, from the loop's DC behaviour)."""
+    v = prob.raw["reference"]["velocity"]
+    mg = ni.margins(C, prob.network, k, v=v)
+    return float(np.max(np.linalg.norm(np.asarray(mg.ramp_lag, float).reshape(prob.network.M, -1), axis=1)))
+
+
+def test_validation_runs_each_controller_at_its_own_gain_on_every_scenario(validation):
+    design, probs, val = validation
+    assert [(p, s) for p, s in val.scenarios] == [
+        ("paper-experiment-1", "as written"),
+        ("paper-experiment-1", "agents 1/(s(0.2 s + 1)): actuator lag"),
+        ("paper-experiment-2", "as written"),
+    ]
+    for ref, des in val.pairs():
+        prob = next(p for p in probs if p.name == ref.problem)
+        frac = prob.raw["simulation"]["k_fraction"]
+        assert ref.kstar == pytest.approx(ni.kstar(prob.controller, prob.network).value, rel=1e-12)
+        assert des.kstar == pytest.approx(ni.kstar(design.controller, prob.network).value, rel=1e-12)
+        assert ref.k == pytest.approx(frac * ref.kstar) and des.k == pytest.approx(frac * des.kstar)
+        assert ref.verdict == des.verdict == "stable"
+
+
+def test_validation_final_error_is_the_predicted_ramp_lag(validation):
+    """Independent of the simulator: a type-1 formation loop tracking a target at constant velocity is
+    left with the exact steady ramp lag of ``nisynth.margins`` (an actuator lag of unit DC gain does not
+    change it). The first experiment's target moves from t = 40 s to the end (100 s)."""
+    design, probs, val = validation
+    exp1 = probs[0]
+    for ref, des in val.pairs()[:2]:
+        assert ref.final_error == pytest.approx(_ramp_lag(exp1.controller, exp1, ref.k), rel=0.02)
+        assert des.final_error == pytest.approx(_ramp_lag(design.controller, exp1, des.k), rel=0.02)
+    # the design's higher gain leaves a smaller ramp lag
+    assert all(d.final_error < r.final_error for r, d in val.pairs())
+
+
+def test_validation_settling_equals_a_direct_simulation(validation):
+    design, probs, val = validation
+    exp2 = probs[1]
+    des = val.pairs()[2][1]
+    sim = ni.simulate(exp2.scenario, controller=design.controller, k=des.k)
+    assert sim.metrics.settling_time == pytest.approx(des.settling_time, rel=1e-12)
+    assert json.loads(json.dumps(val.to_dict()))["runs"][5]["settling_time"] == pytest.approx(
+        des.settling_time
+    )
+    assert "not settled" not in val.explain() and val.plot() is not None
+
+
+def test_design_no_worse_compares_settling_and_separation():
+    from nisynth.synthesis import Validation, ValidationRun
+
+    def run(who, t, d):
+        return ValidationRun("p", "as written", who, 1.0, 2.0, "rule", "stable", t, 0.1, d, 1.0)
+
+    assert Validation((run("reference", 10.0, 0.1), run("design", 9.0, 0.1))).design_no_worse
+    assert not Validation((run("reference", 10.0, 0.1), run("design", 11.0, 0.1))).design_no_worse
+    assert not Validation((run("reference", 10.0, 0.1), run("design", None, 0.1))).design_no_worse
+    assert not Validation((run("reference", 10.0, 0.1), run("design", 9.0, 0.05))).design_no_worse
+    assert Validation((run("reference", None, 0.1), run("design", None, 0.1))).design_no_worse
+
+
+@pytest.mark.parametrize(
+    "table, match",
+    [
+        ({"problems": "paper_experiment1.toml"}, "non-empty list"),
+        ({"problems": []}, "non-empty list"),
+        ({"problems": ["no_such_file.toml"]}, "not found"),
+        ({"problems": ["reference_controller.toml"]}, "no simulation tables"),
+        ({"problems": ["paper_experiment1.toml"], "uncertain_agents": "yes"}, "true or false"),
+        ({"problems": ["paper_experiment1.toml"], "extra": 1}, "extra"),
+    ],
+)
+def test_bad_validation_tables_name_the_key(table, match):
+    import tomllib
+
+    doc = tomllib.loads(MAX_KSTAR.read_text())
+    doc["validation"] = table
+    with pytest.raises(ProblemError, match=match) as exc:
+        parse_problem(doc, path=MAX_KSTAR)
+    assert "[validation]" in str(exc.value) and "synth_max_kstar.toml" in str(exc.value)
+
+
+def test_validation_problem_may_not_validate_itself(tmp_path):
+    import tomllib
+
+    doc = tomllib.loads(MAX_KSTAR.read_text())
+    nested = tmp_path / "nested.toml"
+    nested.write_text(MAX_KSTAR.read_text())  # has a [validation] of its own
+    doc["validation"] = {"problems": [str(nested)]}
+    with pytest.raises(ProblemError, match="of its own"):
+        parse_problem(doc, path=MAX_KSTAR)

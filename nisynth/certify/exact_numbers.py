@@ -15,13 +15,9 @@ from fractions import Fraction
 from typing import Any
 
 import mpmath
-import numpy as np
 from flint import fmpq, fmpq_poly
 
 __all__: list[str] = []
-
-#: float64 machine epsilon
-EPS = float(np.finfo(float).eps)
 
 
 def _mpf(c: Any) -> mpmath.mpf:

@@ -20,10 +20,11 @@ import numpy as np
 from ..errors import ModelError
 from ..lti import LTISystem, freqresp
 from ..poly import fraction, to_fmpq
+from ..tolerances import EPS
 from .certificate import Check
 from .common import Prepared, rel_tol
 from .exact_frequency import FrequencyAnalysis
-from .exact_numbers import EPS, num_text, to_float
+from .exact_numbers import num_text, to_float
 from .exact_transfer import ExactTF, g_original
 from .exact_witness import probe_points
 

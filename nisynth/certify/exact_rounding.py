@@ -31,7 +31,8 @@ from flint import fmpq, fmpq_poly
 
 from ..lti import LTISystem
 from ..poly import even_odd_fmpq, reflect, trailing_zeros
-from .exact_numbers import EPS, num_text, to_float
+from ..tolerances import EPS
+from .exact_numbers import num_text, to_float
 from .exact_transfer import ExactTF, cancel_common_factor
 
 __all__: list[str] = []

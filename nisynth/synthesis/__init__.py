@@ -10,6 +10,10 @@ and analysed (``nisynth.synthesis.design``). Requirements come from a problem fi
 ``u = C y``, ``y = G u``) maximizing the smallest closed-loop damping ratio in a band over SNI
 PPF controllers, under a DC loop-gain cap, certified and analysed (``nisynth.synthesis.plant``);
 from a problem file, a ``[plant]`` with ``[requirements] objective = "min_damping"``.
+
+``validate(design, problems) -> Validation``: the design simulated beside the reference on the
+scenarios of other problem files (as written, and with the slowest actuator lag of their
+uncertainty family) -- ``nisynth.synthesis.validate``; from a problem file, ``[validation]``.
 """
 
 from .design import Design, DiscreteController, synthesize
@@ -23,6 +27,7 @@ from .requirements import (
     strictness,
     structural_infeasibility,
 )
+from .validate import Validation, ValidationRun, validate
 
 __all__ = [
     "Requirements",
@@ -39,4 +44,7 @@ __all__ = [
     "DampingDesign",
     "PlantRequirements",
     "closed_loop_damping",
+    "validate",
+    "Validation",
+    "ValidationRun",
 ]

@@ -161,6 +161,9 @@ class Design(Result):
     networks : tuple of str
     wall_time : float
     requirements : Requirements
+    validation : Validation or None
+        The design simulated beside the reference on the scenarios of other problem files
+        (:func:`nisynth.synthesis.validate.validate`; set by a problem's ``[validation]``).
     """
 
     status: str
@@ -185,6 +188,7 @@ class Design(Result):
     networks: tuple = ()
     wall_time: float = 0.0
     requirements: Any = field(default=None, repr=False)
+    validation: Any = None
 
     @property
     def ok(self) -> bool:
@@ -314,6 +318,7 @@ class Design(Result):
         d["robust"] = self.robust.to_dict() if self.robust is not None else None
         d["ni_margin"] = self.ni_margin.to_dict() if self.ni_margin is not None else None
         d["requirements"] = self.requirements.to_dict() if self.requirements is not None else None
+        d["validation"] = self.validation.to_dict() if self.validation is not None else None
         return to_jsonable(d)
 
     def explain(self) -> str:
@@ -381,6 +386,8 @@ class Design(Result):
         lines.append(
             f"  {len(self.starts)} start(s), {ok_starts} certified; wall time {self.wall_time:.2f} s"
         )
+        if self.validation is not None:
+            lines += ["  " + x for x in self.validation.explain().splitlines()]
         return "\n".join(lines)
 
 
