@@ -16,7 +16,9 @@ Cases: synth_max_kstar.toml as written (practical floors, among them ``delay_mar
 the same without the delay-margin floor (the pure k* optimum, which grazes the negative real axis);
 and synth_robust_lag.toml.
 
-Run: ``python benchmarks/synthesis.py [--starts N]``. Targets: under synth_max_kstar.toml a certified
+Run: ``python benchmarks/synthesis.py [--starts N] [--pareto N]`` (``--pareto``: also the k* /
+delay-margin Pareto front of synth_max_kstar.toml at N floor levels, :func:`nisynth.pareto`).
+Targets: under synth_max_kstar.toml a certified
 design that beats the reference (k* = 6.181872146) on every row -- k* >= 2x, PM >= 30 deg and
 DM >= 0.5 s at its own 0.3 k*, settling no slower, robust k* no lower -- in < 60 s on 2 cores.
 """
@@ -69,11 +71,23 @@ def figures(C, prob, k_ref: float) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--starts", type=int, default=None, help="starts per problem (default: the file's)")
+    ap.add_argument(
+        "--pareto", type=int, default=0, metavar="N", help="also trace an N-level k* / delay-margin front"
+    )
     args = ap.parse_args()
     import dataclasses
 
     import nisynth as ni
     from nisynth.synthesis.requirements import numden
+
+    if args.pareto:
+        prob = ni.load_problem(ROOT / "problems" / "synth_max_kstar.toml")
+        t0 = time.perf_counter()
+        front = ni.pareto(prob.requirements, ("kstar", "delay_margin"), n=args.pareto, progress=False)
+        print(
+            f"== Pareto front, synth_max_kstar.toml, {args.pareto} levels: {time.perf_counter() - t0:.1f} s"
+        )
+        print(front.explain())
 
     for name, label, over in CASES:
         prob = ni.load_problem(ROOT / "problems" / name)

@@ -84,6 +84,8 @@ _LAZY = {
     "Design": "synthesis",
     "synthesize_damping": "synthesis",
     "DampingDesign": "synthesis",
+    "pareto": "synthesis",
+    "ParetoFront": "synthesis",
     "campaign": "campaigns",
     "Sweep": "campaigns",
     "CampaignResult": "campaigns",

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import nisynth as ni
-from nisynth.errors import ProblemError
+from nisynth.errors import ArgumentError, ProblemError
 from nisynth.problem import parse_problem
 from nisynth.synthesis import Requirements, check_controller, strictness, synthesize
 from nisynth.synthesis.parametrize import Parametrization
@@ -583,3 +583,44 @@ def test_validation_problem_may_not_validate_itself(tmp_path):
     doc["validation"] = {"problems": [str(nested)]}
     with pytest.raises(ProblemError, match="of its own"):
         parse_problem(doc, path=MAX_KSTAR)
+
+
+# ------------------------------------------------------------------------------ pareto front
+@pytest.mark.slow
+def test_pareto_front_is_monotone_certified_and_meets_each_floor():
+    """Three levels of the delay-margin floor on synth_max_kstar.toml: each point certified SNI, its
+    delay margin (python-control margins of every Laplacian mode at 0.3 k*) meets its floor, and
+    k* does not decrease as the floor loosens; the reference sits on the axes."""
+    import control
+
+    p = ni.load_problem(MAX_KSTAR)
+    front = ni.pareto(p.requirements, ("kstar", "delay_margin"), levels=[0.9, 0.6, 0.4], progress=False)
+    assert [pt.floor for pt in front.points] == [0.9, 0.6, 0.4] and not front.failed
+    lam = np.linalg.eigvalsh(p.network.LM)
+    ks_prev = 0.0
+    for pt in front.points:
+        C = pt.design.controller
+        assert all(c.verdict == "holds" for c in pt.design.certificates)
+        ks = ni.kstar(C, p.network).value
+        assert ks == pytest.approx(pt.objective, rel=1e-9) and ks >= ks_prev * (1 - 1e-9)
+        ks_prev = ks
+        dms = []
+        for li in lam:
+            g = control.tf([0.3 * ks * li], [1, 0]) * control.tf(C.num, C.den)
+            _, pm, _, _, wpc, _ = control.stability_margins(g)
+            dms.append(math.radians(pm) / wpc)
+        assert min(dms) >= pt.floor * (1 - 1e-6)
+        assert pt.achieved == pytest.approx(min(dms), rel=1e-3)
+    assert front.reference["objective"] == pytest.approx(6.181872146, rel=1e-9)
+    assert front.points[-1].objective > 2 * front.reference["objective"]
+    assert json.loads(front.to_json())["points"][0]["floor"] == 0.9
+    assert front.plot() is not None and "reference controller" in front.explain()
+
+
+def test_pareto_refuses_axes_it_does_not_trace(prob):
+    with pytest.raises(ArgumentError, match="objective"):
+        ni.pareto(prob.requirements, ("decay", "delay_margin"))
+    with pytest.raises(ArgumentError, match="floor axis"):
+        ni.pareto(prob.requirements, ("kstar", "phase_margin"))
+    with pytest.raises(ArgumentError, match="positive"):
+        ni.pareto(prob.requirements, levels=[0.5, -1.0])

@@ -14,9 +14,14 @@ from a problem file, a ``[plant]`` with ``[requirements] objective = "min_dampin
 ``validate(design, problems) -> Validation``: the design simulated beside the reference on the
 scenarios of other problem files (as written, and with the slowest actuator lag of their
 uncertainty family) -- ``nisynth.synthesis.validate``; from a problem file, ``[validation]``.
+
+``pareto(req, axes=("kstar", "delay_margin")) -> ParetoFront``: certified designs along the
+trade-off between k* and the delay-margin floor, the reference placed on it
+(``nisynth.synthesis.pareto``).
 """
 
 from .design import Design, DiscreteController, synthesize
+from .pareto import ParetoFront, ParetoPoint, pareto
 from .plant import DampingDesign, PlantRequirements, closed_loop_damping, synthesize_damping
 from .requirements import (
     Requirements,
@@ -47,4 +52,7 @@ __all__ = [
     "validate",
     "Validation",
     "ValidationRun",
+    "pareto",
+    "ParetoFront",
+    "ParetoPoint",
 ]

@@ -544,6 +544,16 @@ def synthesize(
                 th_sos = sos_numerator(par, th0, floor, req.strictness_omega)
                 if th_sos is not None:
                     th0, entry["warm_start"] = th_sos, "sos numerator (fixed poles, Clarabel)"
+        if kind in ("reference", "initial") and req.objective in ("kstar", "robust_kstar"):
+            # a start that meets every requirement is itself a candidate: the search never
+            # returns less than a feasible start it was given
+            from .optimize import start_value
+
+            C0 = par.controller(th0)
+            certs0, certified0 = _certify(C0)
+            if certified0 and not check_controller(req, C0) and not _constraint_failures(req, C0, nets):
+                candidates.append((start_value(req, par, th0, lam), C0, certs0))
+                entry["start_point_certified"] = True
         for attempt in range(6):
             from .optimize import optimize_derivative_free, optimize_start
 

@@ -63,7 +63,14 @@ from ..poly import frequency_polys_list, polymul, strip_leading_zeros
 from .parametrize import Parametrization, peval
 from .requirements import Requirements, strictness
 
-__all__ = ["StartResult", "optimize_start", "scalar_gm", "optimize_derivative_free", "sos_numerator"]
+__all__ = [
+    "StartResult",
+    "optimize_start",
+    "start_value",
+    "scalar_gm",
+    "optimize_derivative_free",
+    "sos_numerator",
+]
 
 _IPOPT: dict[str, Any] = {
     "ipopt.print_level": 0,
@@ -125,6 +132,17 @@ def _members(req: Requirements, rng_seed: int) -> tuple[list, list[str]]:
         members.append((list(pn), list(pd)))
         labels.append(str(dict(zip(fam.names, (float(x) for x in p)))))
     return members, labels
+
+
+def start_value(req: Requirements, par: Parametrization, th: Any, lam: float) -> float:
+    """The k* / robust k* objective of :func:`optimize_start` at the parameter vector ``th``
+    (exact: the smallest gain margin over the agent models used inside the search, divided by
+    ``lambda_max``); ``-inf`` where a member's loop has no positive gain margin."""
+    members, _ = _members(req, req.seed)
+    num, den = par.polys([float(v) for v in th])
+    gms = [scalar_gm(num, den, mem)[0] for mem in members]
+    worst = min(gms)
+    return float(worst / lam) if math.isfinite(worst) and worst > 0 else -math.inf
 
 
 def _strict_fun(par: Parametrization, num: list, den: list, x: Any, ws: float) -> Any:

@@ -206,9 +206,10 @@ class Validation(Result):
         import matplotlib.pyplot as plt
 
         scen = self.scenarios
+        axes: list[Any]
         if ax is None:
-            fig, axes = plt.subplots(len(scen), 1, figsize=(8, 2.4 * len(scen)), squeeze=False)
-            axes = axes[:, 0]
+            fig, grid = plt.subplots(len(scen), 1, figsize=(8, 2.4 * len(scen)), squeeze=False)
+            axes = list(grid[:, 0])
         else:
             axes = list(ax)
             fig = axes[0].figure
