@@ -8,8 +8,9 @@ Three rules, each with a synthetic tree on which it must fail:
     ``pkg.name`` when that is a module, otherwise to ``pkg``. Importing ``a.b.c`` also runs the
     ``__init__`` of ``a`` and ``a.b``; those implicit edges are not counted (every submodule
     would otherwise be in a cycle with a package ``__init__`` that re-exports it).
-(b) the kernel modules (:data:`KERNEL`) reach no stage package (:data:`STAGES`), directly or
-    through other ``nisynth`` modules: they are what every stage builds on.
+(b) the kernel modules (:data:`KERNEL`, a package with all its submodules) reach no stage
+    package (:data:`STAGES`), directly or through other ``nisynth`` modules: they are what every
+    stage builds on.
 (c) no private cross-module imports: ``from X import _name`` (or ``X._name`` after
     ``import X``) where ``X`` is another ``nisynth`` module and ``_name`` is not a dunder.
     A helper used by a second module gets a public name in its home module (it may stay out
@@ -27,7 +28,7 @@ import pytest
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent / "nisynth"
 
-#: modules every stage may build on; they must never reach a stage package
+#: modules every stage may build on (a package with its submodules); they must never reach a stage package
 KERNEL = (
     "nisynth.errors",
     "nisynth.lti",
@@ -242,11 +243,12 @@ def _in(module: str, packages: tuple[str, ...]) -> bool:
 def kernel_violations(
     graph: dict[str, list[Import]], kernel: tuple[str, ...] = KERNEL, stages: tuple[str, ...] = STAGES
 ) -> list[list[Import]]:
-    """For each kernel module reaching a stage module: the import chain that gets there."""
+    """For each kernel module reaching a stage module: the import chain that gets there.
+
+    A kernel package's submodules are kernel modules too, whether its ``__init__`` imports them
+    or not."""
     found = []
-    for k in kernel:
-        if k not in graph:
-            continue
+    for k in sorted(m for m in graph if _in(m, kernel)):
         prev: dict[str, Import] = {}
         seen, frontier = {k}, [k]
         while frontier:
@@ -405,12 +407,19 @@ def test_checker_reports_a_kernel_reaching_a_stage(tmp_path):
             "stage/__init__.py": "",
             "stage/x.py": "from ..core import z\ny = 1\n",
             "clean.py": "from . import util as _u\n",
+            "kern/__init__.py": "from .a import f\n",
+            "kern/a.py": "def f():\n    return 1\n",
+            "kern/b.py": "from ..stage import x\n",  # not imported by kern/__init__.py
+            "kernel_like.py": "from .stage import x\n",  # a name that only starts like the kernel's
         },
     )
     bad = kernel_violations(graph, kernel=("pkg.core", "pkg.clean", "pkg.absent"), stages=("pkg.stage",))
     assert [[e.target for e in c] for c in bad] == [["pkg.util", "pkg.stage.x"]] * 2
     assert {c[0].source for c in bad} == {"pkg.core", "pkg.clean"}
     assert kernel_violations(graph, kernel=("pkg.util",), stages=("pkg.clean",)) == []
+    # a kernel package: its submodules are kernel modules, even one its __init__ does not import
+    bad = kernel_violations(graph, kernel=("pkg.kern",), stages=("pkg.stage",))
+    assert [(c[0].source, [e.target for e in c]) for c in bad] == [("pkg.kern.b", ["pkg.stage.x"])]
 
 
 def test_checker_reports_private_imports(tmp_path):

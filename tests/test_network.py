@@ -392,7 +392,7 @@ def test_auto_method_by_size(make):
 
 
 def test_kw_eps_solves_the_failure_bound():
-    from nisynth.network import _kw_eps
+    from nisynth.network.lanczos import _kw_eps
 
     n, k, delta = 10_000, 120, 1e-10
     eps = _kw_eps(n, k, delta)
@@ -401,7 +401,7 @@ def test_kw_eps_solves_the_failure_bound():
 
 
 def test_block_bound_is_the_top_of_the_two_by_two_matrix():
-    from nisynth.network import _two_by_two
+    from nisynth.network.lanczos import _two_by_two
 
     for theta, r, beta in [(5.0, 0.1, 4.0), (5.0, 0.0, 6.0), (2.0, 1e-8, 1.0)]:
         assert math.isclose(
@@ -416,7 +416,7 @@ def test_lanczos_guard_rejects_a_block_that_misses_the_top_eigenvector(monkeypat
     direction the guard converged (lambda_1's) to the block, and only then brackets lambda_1.
     (Before the retry absorbed the guard's direction, the retry was a second eigensolver run,
     which this fake also fooled, so the whole bracket was refused: ``eb is None``.)"""
-    import nisynth.network as nw
+    from nisynth.network import eigbounds, lanczos
 
     net = _ring_chords(700, 7)
     lam, V = np.linalg.eigh(net.LM)
@@ -424,9 +424,9 @@ def test_lanczos_guard_rejects_a_block_that_misses_the_top_eigenvector(monkeypat
     def wrong_eigsh(A, k=1, **kw):
         return lam[-1 - k : -1], V[:, -1 - k : -1].copy()
 
-    monkeypatch.setattr(nw.spla, "eigsh", wrong_eigsh)
-    monkeypatch.setattr(nw, "_lanczos_ritz", lambda A, p, rng, tol, **kw: wrong_eigsh(A, p)[1])
-    eb, info = nw.lanczos_lambda_max(net.LM_sparse, seed=3)
+    monkeypatch.setattr(eigbounds.spla, "eigsh", wrong_eigsh)
+    monkeypatch.setattr(lanczos, "_lanczos_ritz", lambda A, p, rng, tol, **kw: wrong_eigsh(A, p)[1])
+    eb, info = lanczos.lanczos_lambda_max(net.LM_sparse, seed=3)
     first = info["attempts"][0]
     assert first["theta"] < lam[-1] <= first["beta_hat"]  # the guard saw the missed eigenvalue
     assert first["theta"] < lam[-2] + 1e-9  # ... and that block alone could not bracket lambda_1
