@@ -75,3 +75,14 @@ def test_a_setting_reaches_the_margins_argument_check():
         ni.loop_margins(L)
     with pytest.raises(ArgumentError, match="rtol"):
         ni.loop_margins(L, rtol=0.5)  # the keyword still overrides for one call
+
+
+def test_a_setting_reaches_the_certificate_rechecks():
+    """``rel_tol`` (the scale of every certificate re-check) follows ``"certify.rtol"``."""
+    from nisynth.certify.common import rel_tol
+
+    G = ni.as_system(ni.tf([1.0], [1.0, 1.0]))
+    base = rel_tol(G)
+    with tolerances.override({"certify.rtol": 1e-6}):
+        assert rel_tol(G) == pytest.approx(1e3 * base)
+    assert rel_tol(G, 1e-3) == pytest.approx(1e6 * base)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import tolerances
 from ..errors import ArgumentError, ModelError
 from ..lti import LTISystem, MinimalRealization, as_system, minreal
 from .certificate import Certificate, Check
@@ -48,14 +49,11 @@ def check_options(method: str, options: dict) -> dict:
     return {k: v for k, v in options.items() if k in mine}
 
 
-#: default relative tolerance for floating-point re-checks (scaled by the data's norms)
-DEFAULT_RTOL = 1e-9
-
-
 def rel_tol(system: LTISystem, rtol: float | None = None) -> float:
-    """Absolute tolerance ``rtol * max(1, ||A||, ||B||, ||C||, ||D||)``."""
+    """Absolute tolerance ``rtol * max(1, ||A||, ||B||, ||C||, ||D||)``; ``rtol`` defaults to the
+    tolerance ``"certify.rtol"`` of :mod:`nisynth.tolerances`."""
     nrm = system.norms()
-    return (DEFAULT_RTOL if rtol is None else rtol) * max(1.0, *nrm.values())
+    return (tolerances.get("certify.rtol") if rtol is None else rtol) * max(1.0, *nrm.values())
 
 
 @dataclass(frozen=True)

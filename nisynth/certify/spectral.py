@@ -51,10 +51,11 @@ from typing import Any
 
 import numpy as np
 
+from .. import tolerances
 from ..errors import ArgumentError
 from ..lti import LTISystem, as_system, minreal
 from .certificate import Certificate, Check
-from .common import DEFAULT_RTOL, check_options, prepare
+from .common import check_options, prepare
 from .spectral_crossings import DEFAULT_ZERO_RTOL, Crossings, analyse_frequency, phi_realization
 from .spectral_decisions import PropertyDecisions
 from .spectral_poles import axis_analysis, near_axis_refutation, pole_map
@@ -91,7 +92,7 @@ def imaginary_axis_crossings(system: Any, **tol: Any) -> Crossings:
     if bad:
         raise ArgumentError(f"unknown tolerance option(s) {bad}; accepted: zero_rtol, rtol, minreal_tol")
     zero_rtol = _positive("zero_rtol", tol.get("zero_rtol"), DEFAULT_ZERO_RTOL)
-    rtol = _positive("rtol", tol.get("rtol"), DEFAULT_RTOL)
+    rtol = _positive("rtol", tol.get("rtol"), tolerances.get("certify.rtol"))
     sys = as_system(system, square=True)
     mn = minreal(sys, tol.get("minreal_tol")).system
     A, B, C, D, ex, _ = working_realization(sys, mn, tol.get("minreal_tol"))

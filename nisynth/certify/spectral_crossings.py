@@ -64,8 +64,7 @@ from ..errors import ArgumentError
 from ..lti import LTISystem, as_system, freqresp, minreal
 from ..lti import readonly as _ro
 from ..results import to_jsonable
-
-_EPS = float(np.finfo(float).eps)
+from ..tolerances import EPS as _EPS
 
 #: ``lambda_min(H(w))`` counts as zero when ``|lambda_min| <= zero_rtol * ||G(jw) - D||``
 DEFAULT_ZERO_RTOL = 1e-9

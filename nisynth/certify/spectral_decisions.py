@@ -33,13 +33,14 @@ from scipy.optimize import minimize_scalar
 from ..lti import LTISystem
 from ..lti import readonly as _ro
 from ..poly import to_fmpq
+from ..tolerances import EPS
 from .certificate import Certificate, Check
 from .spectral_crossings import DEFAULT_ZERO_RTOL, FrequencyAnalysis
 from .spectral_poles import AxisPoles
 from .spectral_run import SpectralRun
 
 #: an SSNI limit this small (relative) is zero to rounding: "fails"; up to ``zero_rtol`` it is undecided
-ROUNDING_RTOL = 1e3 * float(np.finfo(float).eps)
+ROUNDING_RTOL = 1e3 * EPS
 
 
 def _exact_frequency_verdict(f: dict, prop: str) -> str:

@@ -39,11 +39,12 @@ import scipy.linalg as sla
 
 from ..lti import LTISystem
 from ..poly import even_odd_fmpq, reflect, routh_hurwitz, to_fmpq, trailing_zeros
+from ..tolerances import EPS
 
 #: an exact root of the characteristic polynomial of float state-space data in ``Re s > 0`` with
 #: ``Re z > EXACT_AXIS_BAND |z|`` leaves "holds" undecided even where the float eigenvalue is taken as
 #: on the axis (the rounding of a realization with an axis pole moves it by a few ``eps`` only)
-EXACT_AXIS_BAND = 64 * float(np.finfo(float).eps)
+EXACT_AXIS_BAND = 64 * EPS
 #: SISO float realizations up to this order are also analysed at their exact binary64 value
 MAX_EXACT_SS_ORDER = 32
 #: working precision (bits) of the ball arithmetic used on exact rational SISO data

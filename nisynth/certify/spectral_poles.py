@@ -46,13 +46,12 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..lti import readonly as _ro
+from ..tolerances import EPS as _EPS
 from .certificate import Check
 from .spectral_crossings import CLUSTER_RTOL, cluster_frequencies
 
-_EPS = float(np.finfo(float).eps)
-
 #: a nonzero pole ``z`` with ``|Re z| <= AXIS_EXACT_RTOL |z|`` cannot be told from the axis in float
-AXIS_EXACT_RTOL = 1e3 * float(np.finfo(float).eps)
+AXIS_EXACT_RTOL = 1e3 * _EPS
 
 
 @dataclass

@@ -28,14 +28,14 @@ from typing import Any, cast
 
 import numpy as np
 
+from .. import tolerances
 from ..lti import freqresp
+from ..tolerances import EPS as _EPS
 from .certificate import Certificate, Check, Verdict
-from .common import DEFAULT_RTOL, rel_tol
+from .common import rel_tol
 from .spectral_exact import EXACT_AXIS_BAND, exact_eig_location, exact_rhp_root
 from .spectral_poles import pole_map
 from .spectral_realization import balanced_system, working_realization
-
-_EPS = float(np.finfo(float).eps)
 
 
 class SpectralRun:
@@ -55,7 +55,7 @@ class SpectralRun:
         self.prep = prep
         self.prop = prep.prop
         self.zero_rtol = zero_rtol
-        self.rtol = DEFAULT_RTOL if rtol is None else float(rtol)
+        self.rtol = tolerances.get("certify.rtol") if rtol is None else float(rtol)
         mn = prep.minimal
         self.A, self.B, self.C, self.D, self.exact, hidden = working_realization(
             prep.original, mn, prep.reduction.tol

@@ -21,7 +21,8 @@ import numpy as np
 __all__ = ["EigBound"]
 
 #: machine epsilon of double precision
-EPS = float(np.finfo(float).eps)
+from ..tolerances import EPS
+
 #: unit round-off
 U = EPS / 2
 
