@@ -460,14 +460,14 @@ def test_ill_conditioned_realization_is_certified_in_balanced_coordinates(seed, 
 
 
 def test_balanced_verification_bounds_the_similarity_error():
-    from nisynth.certify.lmi import _similarity_error
+    from nisynth.certify.lmi_similarity import similarity_error
 
     rng = np.random.default_rng(5)
     A = rng.standard_normal((4, 4)) - 4 * np.eye(4)
     B, C = rng.standard_normal((4, 1)), rng.standard_normal((1, 4))
     T = rng.standard_normal((4, 4)) @ np.diag([1.0, 10.0, 100.0, 1e3])
     Ab, Bb, Cb = np.linalg.solve(T, A @ T), np.linalg.solve(T, B), C @ T
-    eta = _similarity_error(A, B, C, T, Ab, Bb, Cb)
+    eta = similarity_error(A, B, C, T, Ab, Bb, Cb)
     # exact similarity transform in rational arithmetic
     from flint import fmpq, fmpq_mat
 
@@ -519,11 +519,12 @@ def test_near_non_minimal_relative_degree_two_is_certified_exactly():
 def test_exact_witness_check_rejects_a_non_ni_system():
     from flint import fmpq_mat
 
-    from nisynth.certify.lmi import _exact_psd, _exact_y_witness, balanced_witness, y_face
+    from nisynth.certify.lmi import balanced_witness, y_face
+    from nisynth.certify.lmi_balanced import exact_psd, exact_y_witness
 
-    assert _exact_psd(fmpq_mat(2, 2, [1, 1, 1, 1]), False) is True
-    assert _exact_psd(fmpq_mat(2, 2, [1, 1, 1, 1]), True) is False
-    assert _exact_psd(fmpq_mat(2, 2, [0, 1, 1, 0]), False) is False
+    assert exact_psd(fmpq_mat(2, 2, [1, 1, 1, 1]), False) is True
+    assert exact_psd(fmpq_mat(2, 2, [1, 1, 1, 1]), True) is False
+    assert exact_psd(fmpq_mat(2, 2, [0, 1, 1, 0]), False) is False
     # 1/(s+1) + 1/(s^2 + 0.2 s + 4): NI; with the residue of the mode negated: not NI
     A = sla.block_diag(np.array([[-1.0]]), np.array([[0.0, 1.0], [-4.0, -0.2]]))
     B = np.array([[1.0], [0.0], [1.0]])
@@ -532,9 +533,9 @@ def test_exact_witness_check_rejects_a_non_ni_system():
     Y, V, info = balanced_witness(A, B, C, tol, U0=y_face(A, B, C, tol).U0)
     assert Y is not None
     bd = info["balanced"]
-    assert _exact_y_witness(A, B, C, bd["T"], bd["Y"], np.zeros((1, 0))) is True
+    assert exact_y_witness(A, B, C, bd["T"], bd["Y"], np.zeros((1, 0))) is True
     Cn = np.array([[1.0, -1.0, 0.0]])
-    assert _exact_y_witness(A, B, Cn, bd["T"], bd["Y"], np.zeros((1, 0))) is False
+    assert exact_y_witness(A, B, Cn, bd["T"], bd["Y"], np.zeros((1, 0))) is False
 
 
 def test_hidden_mode_right_of_the_axis_is_not_certified():

@@ -289,12 +289,13 @@ def test_solver_report_fields():
 
 # ------------------------------------------------------- face reduction and fast path
 def test_face_reduction_is_what_makes_the_reference_controller_strictly_feasible():
-    from nisynth.certify.lmi import _solve_margin, y_face
+    from nisynth.certify.lmi import y_face
+    from nisynth.certify.lmi_solve import solve_margin
 
     sys = _min_sys("ref")
     tol = rel_tol(sys)
-    full = _solve_margin(y_face(sys.A, sys.B, sys.C, tol, mode="strict"), "CLARABEL", {}, False)
-    reduced = _solve_margin(y_face(sys.A, sys.B, sys.C, tol, mode="ni"), "CLARABEL", {}, False)
+    full = solve_margin(y_face(sys.A, sys.B, sys.C, tol, mode="strict"), "CLARABEL", {}, False)
+    reduced = solve_margin(y_face(sys.A, sys.B, sys.C, tol, mode="ni"), "CLARABEL", {}, False)
     # C Q C^T = CB + B^T C^T = 0: Q is singular for every feasible Y on the unreduced LMI
     assert full.t is None or full.t < 1e-6
     assert reduced.t is not None and reduced.t > 1e-2

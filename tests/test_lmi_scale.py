@@ -15,6 +15,8 @@ import nisynth as ni
 import nisynth.certify.lmi  # noqa: F401  (the package exports a function of the same name)
 from benchmarks.certify import modal_system as _modal
 from nisynth.certify.certificate import Check
+from nisynth.certify.lmi_similarity import accurate_product, similarity_error
+from nisynth.certify.lmi_tolerances import EPS
 
 lmi = sys.modules["nisynth.certify.lmi"]
 
@@ -46,7 +48,7 @@ def test_accurate_product_bound_holds_exactly(r, k, c, seed, spread):
     rng = np.random.default_rng(seed)
     X = rng.standard_normal((r, k)) * np.exp2(rng.integers(-spread, spread + 1, (r, k)))
     Y = rng.standard_normal((k, c)) * np.exp2(rng.integers(-spread, spread + 1, (k, c)))
-    P, E, err = lmi._accurate_product(X, Y)
+    P, E, err = accurate_product(X, Y)
     ex = _exact_product(X, Y)
     for i in range(r):
         for j in range(c):
@@ -57,8 +59,8 @@ def test_accurate_product_bound_holds_exactly(r, k, c, seed, spread):
 def test_accurate_product_is_far_tighter_than_the_standard_bound():
     rng = np.random.default_rng(3)
     X, Y = rng.standard_normal((300, 300)), rng.standard_normal((300, 300))
-    _, _, err = lmi._accurate_product(X, Y)
-    standard = 302 * lmi._EPS * (np.abs(X) @ np.abs(Y))
+    _, _, err = accurate_product(X, Y)
+    standard = 302 * EPS * (np.abs(X) @ np.abs(Y))
     assert np.max(err / standard) < 1e-4
 
 
@@ -70,7 +72,7 @@ def test_similarity_error_bounds_the_exact_distance():
     C = rng.standard_normal((2, n))
     T = rng.standard_normal((n, n))
     Ab, Bb, Cb = np.linalg.solve(T, A @ T), np.linalg.solve(T, B), C @ T
-    eta = lmi._similarity_error(A, B, C, T, Ab, Bb, Cb)
+    eta = similarity_error(A, B, C, T, Ab, Bb, Cb)
     # exact T^-1 A T - Ab via the residual T Ab - A T (Frobenius) bounded below by its
     # 2-norm over ||T||: eta must be at least that
     R = np.array(_exact_product(T, Ab), dtype=object) - np.array(_exact_product(A, T), dtype=object)
