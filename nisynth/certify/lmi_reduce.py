@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..lti import reachable_basis
+from ..tolerances import EPS
 
 __all__ = [
     "svec",
@@ -331,7 +332,7 @@ def reduce_by_dual(
         Ez, fz = _face_equalities(blocks, Us)
         z0, Nz, r, sig = _lsq(Ez, fz, rank_tol)
         res = float(np.linalg.norm(Ez @ z0 - fz))
-        if res <= 1e3 * np.finfo(float).eps * scale * max(1.0, float(np.linalg.norm(z0))):
+        if res <= 1e3 * EPS * scale * max(1.0, float(np.linalg.norm(z0))):
             break
         for i, (b, k) in enumerate(zip(blocks, ks)):
             if k:

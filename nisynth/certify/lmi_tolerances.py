@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..tolerances import EPS
 from .certificate import Check
 
 __all__ = ["EPS", "ROOM", "RANK_RTOL", "rank_tol", "lmin", "three_way", "combine"]
 
-#: machine epsilon of binary64 (``numpy.finfo(float).eps``, twice the unit roundoff)
-EPS = float(np.finfo(float).eps)
 #: required ratio between a margin and the residual scale it must beat
 ROOM = 100.0
 #: relative rank threshold for the equality operator and the constant-null test
