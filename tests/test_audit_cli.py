@@ -348,13 +348,13 @@ def test_analyse_single_agent_skips_agent_loss_with_reason(tmp_path, capsys):
 
 # ------------------------------------------------------------------ huge inputs
 def test_stages_without_simulation_do_not_build_the_scenario(monkeypatch, capsys):
-    import nisynth.sim.scenario as sc
+    import nisynth.sim.scenario_tables as tables
 
     def forbidden(*a, **k):
         raise AssertionError("simulator state built by a stage that does not simulate")
 
-    monkeypatch.setattr(sc, "random_layout", forbidden)
-    monkeypatch.setattr(sc, "_default_k", forbidden)
+    monkeypatch.setattr(tables, "random_layout", forbidden)
+    monkeypatch.setattr(tables, "_default_k", forbidden)
     prob = load_problem(PROBLEMS_DIR / "paper_experiment2.toml")
     assert "simulate" in prob.stages
     code, data, _ = run_json(["kstar", PROBLEMS_DIR / "paper_experiment2.toml"], capsys)
