@@ -1,6 +1,6 @@
 """Damping synthesis on pinned beams: nisynth.synthesize_damping against multistart Nelder-Mead.
 
-Both methods use the same PPF parametrization (``nisynth.synthesis.plant``), the same objective
+Both methods use the same PPF parametrization (``nisynth.synthesis.ppf``), the same objective
 (the smallest damping ratio of the closed-loop poles in the band), the same DC constraint
 (gains scaled so that ``lambda_max(G(0) C(0)) = s * cap``, ``s <= 1``) and the same starting
 points. The baseline runs Nelder-Mead on the exact objective from every start; nisynth runs its
@@ -24,7 +24,7 @@ from scipy.optimize import minimize
 
 import nisynth
 from nisynth.models import pinned_beam
-from nisynth.synthesis import plant
+from nisynth.synthesis import damping_search, loop_damping, plant, plant_modes, ppf
 
 BEAMS = {
     "default beam (15 modes, x = 0.2, 0.7)": {},
@@ -58,9 +58,11 @@ def nelder_mead(G, order, cap, n_starts, seed, fev):
     """Multistart Nelder-Mead on the exact objective, same parametrization and starts."""
     Gs = nisynth.as_system(G)
     band = plant.default_band(Gs)
-    par = plant._PPF(Gs, order // 2, cap, band)
-    obj = plant._Objective(par, band)
-    xs = plant._starts(par, plant._light_modes(Gs), band, n_starts, np.random.default_rng(seed))
+    par = ppf.PPFParametrization(Gs, order // 2, cap, band)
+    obj = loop_damping.DampingObjective(par, band)
+    xs = damping_search.start_points(
+        par, plant_modes.light_modes(Gs), band, n_starts, np.random.default_rng(seed)
+    )
     best, bx = -np.inf, None
     for x0 in xs:
         r = minimize(
