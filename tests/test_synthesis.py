@@ -499,6 +499,7 @@ def _ramp_lag(C, prob, k):
     return float(np.max(np.linalg.norm(np.asarray(mg.ramp_lag, float).reshape(prob.network.M, -1), axis=1)))
 
 
+@pytest.mark.slow  # the shipped design (a full synthesis) and six simulations
 def test_validation_runs_each_controller_at_its_own_gain_on_every_scenario(validation):
     design, probs, val = validation
     assert [(p, s) for p, s in val.scenarios] == [
@@ -515,6 +516,7 @@ def test_validation_runs_each_controller_at_its_own_gain_on_every_scenario(valid
         assert ref.verdict == des.verdict == "stable"
 
 
+@pytest.mark.slow  # the shipped design (a full synthesis) and six simulations
 def test_validation_final_error_is_the_predicted_ramp_lag(validation):
     """Independent of the simulator: a type-1 formation loop tracking a target at constant velocity is
     left with the exact steady ramp lag of ``nisynth.margins`` (an actuator lag of unit DC gain does not
@@ -528,6 +530,7 @@ def test_validation_final_error_is_the_predicted_ramp_lag(validation):
     assert all(d.final_error < r.final_error for r, d in val.pairs())
 
 
+@pytest.mark.slow  # the shipped design (a full synthesis) and six simulations
 def test_validation_settling_equals_a_direct_simulation(validation):
     design, probs, val = validation
     exp2 = probs[1]
