@@ -673,9 +673,7 @@ def synthesize_stage(prob: Any, out: Any = None, *, progress: bool = False) -> d
 
 def _validation_summary(val: Any) -> list[dict]:
     """Summary rows of a validation: settling time and final error, reference -> design."""
-
-    def fmt(v: Any, unit: str) -> str:
-        return "not settled" if v is None else f"{v:.4g} {unit}"
+    from .synthesis.validate import fmt_cell as fmt
 
     rows = []
     for ref, des in val.pairs():
@@ -701,10 +699,10 @@ def _validation_html(val: Any) -> str:
     """The validation table (reference beside design per scenario) as HTML."""
     import html as _html
 
+    from .synthesis.validate import fmt_cell
+
     def cell(v: Any) -> str:
-        if v is None:
-            return "not settled"
-        return f"{v:.4g}" if isinstance(v, float) else _html.escape(str(v))
+        return _html.escape(fmt_cell(v))
 
     head = "<tr><th>scenario</th><th>quantity</th><th>reference</th><th>design</th></tr>"
     body = "".join(

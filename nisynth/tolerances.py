@@ -176,7 +176,7 @@ def get(name: str) -> float:
     float
         Its value in :data:`defaults`, validated (finite, non-negative).
     """
-    return _check(name, defaults.get(name, REGISTRY[name].default if name in REGISTRY else None))
+    return _check(name, defaults.get(name))
 
 
 def set_defaults(area: str, **values: float) -> None:

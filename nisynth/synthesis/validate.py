@@ -164,13 +164,6 @@ class Validation(Result):
     def explain(self) -> str:
         """The comparison as a plain-text table."""
 
-        def f(v: Any) -> str:
-            if v is None:
-                return "not settled"
-            if isinstance(v, float):
-                return f"{v:.4g}"
-            return str(v)
-
         lines = ["Validation by simulation: the design beside the reference controller"]
         for ref, des in self.pairs():
             lines.append(f"  {ref.problem} [{ref.scenario}] (gain: {ref.gain_rule})")
@@ -184,7 +177,9 @@ class Validation(Result):
                 ("min_distance", "min dist [m]"),
                 ("control_effort", "effort"),
             ):
-                lines.append(f"    {label:16s} {f(getattr(ref, q)):>14s} {f(getattr(des, q)):>14s}")
+                lines.append(
+                    f"    {label:16s} {fmt_cell(getattr(ref, q)):>14s} {fmt_cell(getattr(des, q)):>14s}"
+                )
         lines.append(
             "  design no worse than the reference on every scenario (settling, separation): "
             + ("yes" if self.design_no_worse else "no")
@@ -233,6 +228,16 @@ class Validation(Result):
 _QUANTITIES = ("k", "kstar", "verdict", "settling_time", "final_error", "min_distance", "control_effort")
 
 
+def fmt_cell(v: Any, unit: str = "") -> str:
+    """A validation figure for people: ``"not settled"`` for a missing settling time, floats to
+    four significant digits (followed by ``unit``), anything else as text."""
+    if v is None:
+        return "not settled"
+    if isinstance(v, float):
+        return f"{v:.4g}" + (f" {unit}" if unit else "")
+    return str(v)
+
+
 def _worst_error(res: Any) -> Any:
     """Formation error of the worst robot at each sample (robots without an error -- lost or
     removed -- are skipped)."""
@@ -252,8 +257,10 @@ def _fmt_k(k: float | None) -> str:
 
 def _lag_tau(prob: Any) -> float | None:
     """Largest time constant of an actuator-lag family of the problem, or None."""
+    from ..analysis.uncertainty import ActuatorLag
+
     fam = getattr(prob, "uncertainty", None)
-    if fam is None or type(fam).__name__ != "ActuatorLag":
+    if not isinstance(fam, ActuatorLag):
         return None
     hi = max(b for _, b in fam.box)
     return float(hi) if hi > 0 else None
